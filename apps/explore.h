@@ -1,0 +1,37 @@
+// `roomex explore`: a whole exploration in simulation, written to a run folder.
+#pragma once
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+#include "io/run_folder.h"
+#include "pipeline/explorer.h"
+
+namespace roomex::app {
+
+struct ExploreArgs {
+  std::string world_path;              // YAML world, floor-plan PNG, STL or OBJ
+  std::string config_path;             // empty: configs/default.yaml if found, else code defaults
+  std::optional<ExploreMode> mode;     // overrides the config
+  std::optional<int> max_scans;        // overrides the config
+  std::string out_dir;                 // the run folder
+  std::string latest_link;             // symlink to the run folder ("" = none)
+  unsigned seed = 1;                   // range noise
+  bool figure_per_scan = true;         // figures/scan_NNN.svg
+  bool quiet = false;                  // no progress lines
+};
+
+struct ExploreOutcome {
+  io::RunReport report;
+  std::string run_dir;
+};
+
+// Runs the loop scan -> decide -> drive until done, stuck or max_scans. Progress lines
+// go to `progress`. Throws std::runtime_error (or io::ConfigError) on bad input.
+ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress);
+
+// The command line; returns the exit code.
+int Main(int argc, char** argv);
+
+}  // namespace roomex::app

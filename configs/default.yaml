@@ -1,0 +1,46 @@
+# The default configuration of roomex.
+#
+# Defaults live in code only (the Options structs in stages/*.h and pipeline/explorer.h):
+# this file repeats none of their values. Copy it and uncomment a key to change it; a key
+# that is left out keeps its default. Keys are the C++ field names; units are in the
+# names (_m metres, _deg degrees, _m2 square metres). Every key is checked: an unknown
+# key, a value of the wrong type or a value out of range is an error naming the key.
+
+# sensor: the scanner. Either a file name, looked up next to this file and then in
+# sensors/ (".yaml" is appended there), or an inline map of sensor keys:
+#   name, model (spinning | pan_tilt), mount_height_m, min_range_m, max_range_m,
+#   range_noise_sigma_m, azimuth_min_deg, azimuth_max_deg, azimuth_step_deg,
+#   beam_elevations_deg (a list; overrides elevation_min/max/step),
+#   elevation_min_deg, elevation_max_deg, elevation_step_deg
+sensor: scanner360
+
+# slice: height bands cut out of each 3D scan and turned into range profiles.
+#   num_directions, half_band_m, room_band_min_m, room_band_max_m,
+#   obstacle_min_m, obstacle_max_m, max_range_m
+# slice:
+
+# vectorize: range profile -> straight segments (Hough seeds, eq. 1 grouping, eq. 2 fit).
+#   delta_rho_m, pixel_m, hough_theta_deg, hough_votes, hough_min_length_m,
+#   hough_max_gap_m, min_points, min_length_m, max_point_gap_m
+# vectorize:
+
+# polygon: measurement polygon P_i and exploration polygon EP_i with its jump edges.
+#   corner_join_m, keep_unsegmented_points (true | false), min_jump_edge_m, min_area_m2
+# polygon:
+
+# grid: occupancy grid of the explored map for path planning.
+#   resolution_m, robot_radius_m, margin_m
+# grid:
+
+# plan: shortest paths on the grid.
+#   start_snap_m
+# plan:
+
+# nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.
+#   candidate_distance_m, search_step_m, search_max_m, k1, k2, visited_radius_m,
+#   min_path_m
+# nbv2d:
+
+# explore: the executive.
+#   mode (2d | rooms | global3d), max_scans
+# explore:

@@ -1,0 +1,108 @@
+#include "io/svg.h"
+
+#include <iomanip>
+#include <sstream>
+
+#include "io/run_folder.h"
+
+namespace roomex::io {
+namespace {
+class Canvas {
+ public:
+  Canvas(const Eigen::AlignedBox2d& box, double px_per_m) : box_(box), s_(px_per_m) {}
+  double X(double x) const { return (x - box_.min().x()) * s_; }
+  double Y(double y) const { return (box_.max().y() - y) * s_; }
+  double W() const { return box_.sizes().x() * s_; }
+  double H() const { return box_.sizes().y() * s_; }
+  std::string Pt(const Vec2& p) const {
+    std::ostringstream os;
+    os << std::fixed << std::setprecision(1) << X(p.x()) << "," << Y(p.y());
+    return os.str();
+  }
+  std::string Path(const Ring2& r) const {
+    std::string d;
+    for (std::size_t i = 0; i < r.size(); ++i) d += (i ? "L" : "M") + Pt(r[i]);
+    return d + "Z";
+  }
+  double s() const { return s_; }
+
+ private:
+  Eigen::AlignedBox2d box_;
+  double s_;
+};
+}  // namespace
+
+void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
+  Eigen::AlignedBox2d box;
+  for (const auto& b : f.context_boxes) box.extend(b);
+  for (const auto& r : f.explored)
+    for (const auto& v : r.outer) box.extend(v);
+  for (const auto& p : f.robot_path) box.extend(p);
+  for (const auto& c : f.candidates) box.extend(c.position_world);
+  if (box.isEmpty()) box.extend(Vec2(0, 0));
+  box.extend(box.min() - Vec2(1, 1));
+  box.extend(box.max() + Vec2(1, 1.8));
+  const double scale = std::min(40.0, 1400.0 / std::max(box.sizes().x(), box.sizes().y()));
+  const Canvas c(box, scale);
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(1);
+  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << c.W() << "\" height=\"" << c.H()
+     << "\" viewBox=\"0 0 " << c.W() << " " << c.H() << "\">\n";
+  os << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  if (!f.context_boxes.empty()) {
+    os << "<g fill=\"#b8b8b8\">\n";
+    for (const auto& b : f.context_boxes)
+      os << "<rect x=\"" << c.X(b.min().x()) << "\" y=\"" << c.Y(b.max().y()) << "\" width=\""
+         << b.sizes().x() * scale << "\" height=\"" << b.sizes().y() * scale << "\"/>\n";
+    os << "</g>\n";
+  }
+  os << "<g fill=\"#3b6fd8\" fill-opacity=\"0.35\" fill-rule=\"evenodd\" stroke=\"none\">\n";
+  for (const auto& r : f.explored) {
+    std::string d = c.Path(r.outer);
+    for (const auto& h : r.holes) d += c.Path(h);
+    os << "<path d=\"" << d << "\"/>\n";
+  }
+  os << "</g>\n<g stroke-width=\"1.5\" stroke-linecap=\"round\">\n";
+  for (const auto& [s, kind] : f.boundary)
+    if (kind == EdgeKind::kReal)
+      os << "<line x1=\"" << c.X(s.a.x()) << "\" y1=\"" << c.Y(s.a.y()) << "\" x2=\"" << c.X(s.b.x())
+         << "\" y2=\"" << c.Y(s.b.y()) << "\" stroke=\"#1c2f5e\"/>\n";
+  for (const auto& e : f.jump_edges)
+    os << "<line x1=\"" << c.X(e.seg.a.x()) << "\" y1=\"" << c.Y(e.seg.a.y()) << "\" x2=\""
+       << c.X(e.seg.b.x()) << "\" y2=\"" << c.Y(e.seg.b.y())
+       << "\" stroke=\"#e01010\" stroke-width=\"3\"/>\n";
+  os << "</g>\n";
+  if (f.robot_path.size() >= 2) {
+    os << "<polyline fill=\"none\" stroke=\"#2a9d3a\" stroke-width=\"2\" points=\"";
+    for (const auto& p : f.robot_path) os << c.Pt(p) << " ";
+    os << "\"/>\n";
+  }
+  for (std::size_t i = 0; i < f.scan_positions.size(); ++i) {
+    const Vec2& p = f.scan_positions[i];
+    os << "<circle cx=\"" << c.X(p.x()) << "\" cy=\"" << c.Y(p.y())
+       << "\" r=\"4\" fill=\"#2a9d3a\"/><text x=\"" << c.X(p.x()) + 5 << "\" y=\""
+       << c.Y(p.y()) - 5 << "\" font-size=\"12\" font-family=\"sans-serif\">" << i + 1
+       << "</text>\n";
+  }
+  for (std::size_t i = 0; i < f.candidates.size(); ++i) {
+    const Candidate& cd = f.candidates[i];
+    const bool ok = cd.status == Candidate::Status::kOk;
+    os << "<text x=\"" << c.X(cd.position_world.x()) << "\" y=\"" << c.Y(cd.position_world.y()) + 6
+       << "\" font-size=\"18\" text-anchor=\"middle\" font-family=\"sans-serif\" fill=\""
+       << (ok ? "#000" : "#999") << "\">*</text>\n";
+  }
+  if (f.chosen >= 0 && f.chosen < static_cast<int>(f.candidates.size())) {
+    const Vec2& g = f.candidates[f.chosen].position_world;
+    os << "<circle cx=\"" << c.X(g.x()) << "\" cy=\"" << c.Y(g.y())
+       << "\" r=\"9\" fill=\"none\" stroke=\"#e01010\" stroke-width=\"3\"/>\n";
+  }
+  os << "<text x=\"10\" y=\"24\" font-size=\"18\" font-family=\"sans-serif\">" << f.title
+     << "</text>\n";
+  os << "<text x=\"10\" y=\"46\" font-size=\"13\" font-family=\"sans-serif\" fill=\"#444\">"
+        "blue: exploration polygon, red: jump edges, *: candidates, red circle: goal, green: "
+        "path and scans</text>\n";
+  os << "</svg>\n";
+  WriteFileAtomic(path, os.str());
+}
+
+}  // namespace roomex::io

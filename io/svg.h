@@ -1,0 +1,30 @@
+// SVG figures, like the paper's Fig. 6: the exploration polygon (blue), real edges
+// (dark), jump edges (red), candidates (asterisks), the chosen goal (red circle), the
+// robot's path and the numbered scan positions, over the true world in grey.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stages/nbv2d.h"
+#include "stages/polygon.h"
+#include "stages/types.h"
+
+namespace roomex::io {
+
+struct ExplorationFigure {
+  std::string title;
+  std::vector<Eigen::AlignedBox2d> context_boxes;  // true world obstacles (grey), optional
+  std::vector<PolygonWithHoles2> explored;
+  std::vector<std::pair<Segment2, EdgeKind>> boundary;
+  std::vector<JumpEdge> jump_edges;
+  std::vector<Candidate> candidates;
+  int chosen = -1;
+  std::vector<Vec2> robot_path;
+  std::vector<Vec2> scan_positions;
+};
+
+// Throws std::runtime_error naming the path if it cannot be written.
+void WriteExplorationSvg(const std::string& path, const ExplorationFigure& figure);
+
+}  // namespace roomex::io

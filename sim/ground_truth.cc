@@ -1,0 +1,102 @@
+#include "sim/ground_truth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace roomex::sim {
+namespace {
+using P3 = Eigen::Vector3d;
+
+// Clips a polygon against z >= lo (sign = +1) or z <= hi (sign = -1).
+std::vector<P3> ClipZ(const std::vector<P3>& poly, double z, int sign) {
+  std::vector<P3> out;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const P3& a = poly[i];
+    const P3& b = poly[(i + 1) % poly.size()];
+    const bool ina = sign * (a.z() - z) >= 0, inb = sign * (b.z() - z) >= 0;
+    if (ina) out.push_back(a);
+    if (ina != inb) out.push_back(a + (b - a) * ((z - a.z()) / (b.z() - a.z())));
+  }
+  return out;
+}
+
+void MarkSegment(OccupancyGrid* g, const Vec2& a, const Vec2& b) {
+  const int steps = static_cast<int>(std::ceil((b - a).norm() / (0.5 * g->resolution_m()))) + 1;
+  for (int i = 0; i <= steps; ++i)
+    g->SetFlag(g->ToCell(a + (b - a) * (static_cast<double>(i) / steps)), OccupancyGrid::kOccupied);
+}
+
+void FillConvex(OccupancyGrid* g, const std::vector<Vec2>& poly) {
+  Eigen::AlignedBox2d box;
+  for (const Vec2& p : poly) box.extend(p);
+  const CellIndex lo = g->ToCell(box.min()), hi = g->ToCell(box.max());
+  for (int iy = lo.iy; iy <= hi.iy; ++iy)
+    for (int ix = lo.ix; ix <= hi.ix; ++ix) {
+      const Vec2 c = g->ToWorld({ix, iy});
+      bool pos = false, neg = false;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Vec2 e = poly[(i + 1) % poly.size()] - poly[i];
+        const Vec2 q = c - poly[i];
+        const double cr = e.x() * q.y() - e.y() * q.x();
+        pos |= cr > 0;
+        neg |= cr < 0;
+      }
+      if (!(pos && neg)) g->SetFlag({ix, iy}, OccupancyGrid::kOccupied);
+    }
+}
+}  // namespace
+
+OccupancyGrid RasterizeBand(const TriangleMesh& mesh, double z_min, double z_max,
+                            const GridOptions& options) {
+  OccupancyGrid g(options);
+  const Eigen::AlignedBox3d b = mesh.Bounds();
+  if (b.isEmpty()) return g;
+  g.Resize(b.min().head<2>(), b.max().head<2>());
+  for (const auto& t : mesh.triangles) {
+    std::vector<P3> poly = {mesh.vertices[t[0]].cast<double>(), mesh.vertices[t[1]].cast<double>(),
+                            mesh.vertices[t[2]].cast<double>()};
+    poly = ClipZ(poly, z_min, +1);
+    if (poly.empty()) continue;
+    poly = ClipZ(poly, z_max, -1);
+    if (poly.empty()) continue;
+    std::vector<Vec2> xy;
+    for (const P3& p : poly) xy.push_back(p.head<2>());
+    for (std::size_t i = 0; i < xy.size(); ++i) MarkSegment(&g, xy[i], xy[(i + 1) % xy.size()]);
+    if (xy.size() >= 3) FillConvex(&g, xy);
+  }
+  return g;
+}
+
+GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, double half_band_m,
+                               double resolution_m) {
+  GridOptions go;
+  go.resolution_m = resolution_m;
+  go.robot_radius_m = 0.0;
+  go.margin_m = 0.5;
+  OccupancyGrid g = RasterizeBand(world.mesh, scanner_height_m - half_band_m,
+                                  scanner_height_m + half_band_m, go);
+  GroundTruth gt;
+  const CellIndex s = g.ToCell(world.start.xy());
+  if (!g.Inside(s) || g.Occupied(s)) return gt;
+  // Flood fill of free cells (4-connected) from the start; a fill that reaches the
+  // grid's border has escaped the building and is cut there.
+  std::vector<char> seen(static_cast<std::size_t>(g.width()) * g.height(), 0);
+  std::deque<CellIndex> queue{s};
+  seen[g.Index(s)] = 1;
+  while (!queue.empty()) {
+    const CellIndex c = queue.front();
+    queue.pop_front();
+    ++gt.reachable_free_cells;
+    const CellIndex nbrs[4] = {{c.ix + 1, c.iy}, {c.ix - 1, c.iy}, {c.ix, c.iy + 1}, {c.ix, c.iy - 1}};
+    for (const CellIndex& n : nbrs) {
+      if (!g.Inside(n) || g.Occupied(n) || seen[g.Index(n)]) continue;
+      seen[g.Index(n)] = 1;
+      queue.push_back(n);
+    }
+  }
+  gt.reachable_free_area_m2 = gt.reachable_free_cells * resolution_m * resolution_m;
+  return gt;
+}
+
+}  // namespace roomex::sim

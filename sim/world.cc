@@ -1,0 +1,66 @@
+// TriangleMesh helpers and the format dispatch of World::LoadAny.
+#include "sim/world.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace roomex::sim {
+
+void TriangleMesh::Append(const TriangleMesh& other) {
+  const auto offset = static_cast<std::uint32_t>(vertices.size());
+  vertices.insert(vertices.end(), other.vertices.begin(), other.vertices.end());
+  triangles.reserve(triangles.size() + other.triangles.size());
+  for (const auto& t : other.triangles) {
+    triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  }
+}
+
+void TriangleMesh::AddBox(const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+                          double yaw_rad) {
+  const auto base = static_cast<std::uint32_t>(vertices.size());
+  const Eigen::Vector3d half = 0.5 * size;
+  const double c = std::cos(yaw_rad);
+  const double s = std::sin(yaw_rad);
+  // Corner i has local coordinates (bit 0: x, bit 1: y, bit 2: z; set bit = +half).
+  for (int i = 0; i < 8; ++i) {
+    const double lx = (i & 1) ? half.x() : -half.x();
+    const double ly = (i & 2) ? half.y() : -half.y();
+    const double lz = (i & 4) ? half.z() : -half.z();
+    vertices.emplace_back(static_cast<float>(center.x() + c * lx - s * ly),
+                          static_cast<float>(center.y() + s * lx + c * ly),
+                          static_cast<float>(center.z() + lz));
+  }
+  // Two triangles per face, counter-clockwise seen from outside (normals point out).
+  static constexpr std::uint32_t kFaces[12][3] = {
+      {0, 2, 3}, {0, 3, 1},  // -z
+      {4, 5, 7}, {4, 7, 6},  // +z
+      {0, 1, 5}, {0, 5, 4},  // -y
+      {2, 6, 7}, {2, 7, 3},  // +y
+      {0, 4, 6}, {0, 6, 2},  // -x
+      {1, 3, 7}, {1, 7, 5},  // +x
+  };
+  for (const auto& f : kFaces) triangles.push_back({base + f[0], base + f[1], base + f[2]});
+}
+
+Eigen::AlignedBox3d TriangleMesh::Bounds() const {
+  Eigen::AlignedBox3d box;  // empty
+  for (const auto& v : vertices) box.extend(v.cast<double>());
+  return box;
+}
+
+World World::LoadAny(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (ext == ".yaml" || ext == ".yml") return LoadYamlWorld(path);
+  if (ext == ".png") return LoadFloorPlanPng(path, FloorPlanOptions{});
+  if (ext == ".stl" || ext == ".obj") return LoadMesh(path, MeshOptions{});
+  throw std::runtime_error(path + ": unknown world format '" + ext +
+                           "' (expected .yaml, .yml, .png, .stl or .obj)");
+}
+
+}  // namespace roomex::sim

@@ -1,0 +1,51 @@
+// A simulated world: a triangle mesh (world frame, z up, floor at z = 0) plus what the
+// simulation needs to know about it (where the robot starts, how tall walls are).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "stages/types.h"
+
+namespace roomex::sim {
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+  void Append(const TriangleMesh& other);
+  // An axis-aligned box [min, max] rotated by yaw about its centre's vertical axis.
+  void AddBox(const Eigen::Vector3d& center, const Eigen::Vector3d& size, double yaw_rad);
+  Eigen::AlignedBox3d Bounds() const;
+};
+
+struct World {
+  std::string name;
+  TriangleMesh mesh;
+  Pose2 start;                  // where the robot starts
+  double wall_height_m = 2.6;   // walls and ceiling height
+  // Throws std::runtime_error naming `path` (and the line or key) on bad input.
+  static World LoadAny(const std::string& path);
+};
+
+// Loaders, one per format. Each throws std::runtime_error naming the file.
+World LoadYamlWorld(const std::string& path);
+struct FloorPlanOptions {
+  double resolution_m = 0.05;     // metres per pixel
+  double wall_height_m = 2.6;     // walls are extruded to this
+  int free_threshold = 250;       // pixels above this are free
+  bool furniture_blobs = false;   // small obstacle blobs become furniture
+  double furniture_max_area_m2 = 2.0;  // blobs up to this area are furniture
+  double furniture_height_m = 0.75;    // furniture is extruded to this
+  bool floor_and_ceiling = true;  // add floor and ceiling planes
+};
+World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options);
+struct MeshOptions {
+  enum class UpAxis { kZ, kY };
+  UpAxis up = UpAxis::kZ;         // which mesh axis points up
+  double scale = 1.0;             // multiply coordinates (e.g. 0.001 for millimetres)
+};
+World LoadMesh(const std::string& path, const MeshOptions& options);
+
+}  // namespace roomex::sim

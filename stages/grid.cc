@@ -1,0 +1,200 @@
+#include "stages/grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace roomex {
+namespace {
+void Require(bool ok, const char* field, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("grid.") + field + ": " + what);
+}
+
+// Squared Euclidean distance transform of one row or column (Felzenszwalb and
+// Huttenlocher 2012). `f` holds 0 at obstacles and kFar elsewhere.
+constexpr double kFar = 1e18;
+void Edt1d(const std::vector<double>& f, int n, std::vector<double>* d, std::vector<int>* v,
+           std::vector<double>* z) {
+  int k = 0;
+  (*v)[0] = 0;
+  (*z)[0] = -std::numeric_limits<double>::infinity();
+  (*z)[1] = std::numeric_limits<double>::infinity();
+  for (int q = 1; q < n; ++q) {
+    double s;
+    while (true) {
+      const int p = (*v)[k];
+      s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * (q - p));
+      if (s <= (*z)[k] && k > 0) {
+        --k;
+        continue;
+      }
+      break;
+    }
+    ++k;
+    (*v)[k] = q;
+    (*z)[k] = s;
+    (*z)[k + 1] = std::numeric_limits<double>::infinity();
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while ((*z)[k + 1] < q) ++k;
+    const int p = (*v)[k];
+    (*d)[q] = double(q - p) * (q - p) + f[p];
+  }
+}
+}  // namespace
+
+void GridOptions::Validate() const {
+  Require(resolution_m >= 0.005 && resolution_m <= 1.0, "resolution_m", "must be in [0.005, 1]");
+  Require(robot_radius_m >= 0.0 && robot_radius_m < 5.0, "robot_radius_m", "must be in [0, 5)");
+  Require(margin_m >= 0.0, "margin_m", "must be >= 0");
+}
+
+OccupancyGrid::OccupancyGrid(const GridOptions& options) : options_(options) {
+  options_.Validate();
+}
+
+CellIndex OccupancyGrid::ToCell(const Vec2& p) const {
+  return {static_cast<int>(std::floor((p.x() - origin_.x()) / options_.resolution_m)),
+          static_cast<int>(std::floor((p.y() - origin_.y()) / options_.resolution_m))};
+}
+
+Vec2 OccupancyGrid::ToWorld(const CellIndex& c) const {
+  return origin_ + options_.resolution_m * Vec2(c.ix + 0.5, c.iy + 0.5);
+}
+
+bool OccupancyGrid::Inside(const CellIndex& c) const {
+  return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_;
+}
+bool OccupancyGrid::Occupied(const CellIndex& c) const {
+  return Inside(c) && (flags_[Index(c)] & kOccupied);
+}
+bool OccupancyGrid::Explored(const CellIndex& c) const {
+  return Inside(c) && (flags_[Index(c)] & kExplored);
+}
+bool OccupancyGrid::Traversable(const CellIndex& c) const {
+  return Inside(c) && !traversable_.empty() && traversable_[Index(c)];
+}
+double OccupancyGrid::DistanceToObstacleM(const CellIndex& c) const {
+  if (!Inside(c) || clearance_m_.empty()) return 0.0;
+  return clearance_m_[Index(c)];
+}
+void OccupancyGrid::SetFlag(const CellIndex& c, std::uint8_t flag) {
+  if (Inside(c)) flags_[Index(c)] |= flag;
+}
+std::size_t OccupancyGrid::CountFlag(std::uint8_t flag) const {
+  return static_cast<std::size_t>(
+      std::count_if(flags_.begin(), flags_.end(), [flag](std::uint8_t f) { return f & flag; }));
+}
+
+void OccupancyGrid::Resize(const Vec2& min_world, const Vec2& max_world) {
+  EnsureContains(min_world, max_world);
+}
+
+void OccupancyGrid::EnsureContains(const Vec2& lo, const Vec2& hi) {
+  const double res = options_.resolution_m;
+  if (width_ > 0) {
+    const Vec2 top = origin_ + res * Vec2(width_, height_);
+    if (lo.x() >= origin_.x() && lo.y() >= origin_.y() && hi.x() < top.x() && hi.y() < top.y())
+      return;
+  }
+  Vec2 new_lo = lo - Vec2::Constant(options_.margin_m);
+  Vec2 new_hi = hi + Vec2::Constant(options_.margin_m);
+  if (width_ > 0) {
+    new_lo = new_lo.cwiseMin(origin_);
+    new_hi = new_hi.cwiseMax(origin_ + res * Vec2(width_, height_));
+    // Keep cells aligned with the old grid.
+    new_lo = origin_ - res * ((origin_ - new_lo) / res).array().ceil().matrix();
+  }
+  const int w = static_cast<int>(std::ceil((new_hi.x() - new_lo.x()) / res));
+  const int h = static_cast<int>(std::ceil((new_hi.y() - new_lo.y()) / res));
+  std::vector<std::uint8_t> flags(static_cast<std::size_t>(w) * h, 0);
+  if (width_ > 0) {
+    const int dx = static_cast<int>(std::lround((origin_.x() - new_lo.x()) / res));
+    const int dy = static_cast<int>(std::lround((origin_.y() - new_lo.y()) / res));
+    for (int y = 0; y < height_; ++y)
+      std::copy(flags_.begin() + static_cast<std::size_t>(y) * width_,
+                flags_.begin() + static_cast<std::size_t>(y + 1) * width_,
+                flags.begin() + static_cast<std::size_t>(y + dy) * w + dx);
+  }
+  origin_ = new_lo;
+  width_ = w;
+  height_ = h;
+  flags_ = std::move(flags);
+  traversable_.clear();
+  clearance_m_.clear();
+}
+
+void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
+  Eigen::AlignedBox2d box;
+  for (const auto& r : rings)
+    for (const auto& v : r) box.extend(v);
+  if (box.isEmpty()) return;
+  EnsureContains(box.min(), box.max());
+  const double res = options_.resolution_m;
+  const int y0 = std::max(0, ToCell(box.min()).iy);
+  const int y1 = std::min(height_ - 1, ToCell(box.max()).iy);
+  std::vector<double> xs;
+  for (int iy = y0; iy <= y1; ++iy) {
+    const double yc = origin_.y() + (iy + 0.5) * res;
+    xs.clear();
+    for (const auto& r : rings) {
+      for (std::size_t i = 0; i < r.size(); ++i) {
+        const Vec2& a = r[i];
+        const Vec2& b = r[(i + 1) % r.size()];
+        if ((a.y() <= yc) == (b.y() <= yc)) continue;
+        xs.push_back(a.x() + (yc - a.y()) / (b.y() - a.y()) * (b.x() - a.x()));
+      }
+    }
+    std::sort(xs.begin(), xs.end());
+    for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
+      const int x0 = std::max(0, static_cast<int>(std::ceil((xs[i] - origin_.x()) / res - 0.5)));
+      const int x1 =
+          std::min(width_ - 1, static_cast<int>(std::floor((xs[i + 1] - origin_.x()) / res - 0.5)));
+      for (int ix = x0; ix <= x1; ++ix) flags_[static_cast<std::size_t>(iy) * width_ + ix] |= kExplored;
+    }
+  }
+  traversable_.clear();
+}
+
+void OccupancyGrid::MarkOccupied(const std::vector<Vec2>& points) {
+  if (points.empty()) return;
+  Eigen::AlignedBox2d box;
+  for (const auto& p : points) box.extend(p);
+  EnsureContains(box.min(), box.max());
+  for (const auto& p : points) SetFlag(ToCell(p), kOccupied);
+  traversable_.clear();
+}
+
+void OccupancyGrid::UpdateTraversable(bool require_explored) {
+  const int w = width_, h = height_;
+  const std::size_t cells = static_cast<std::size_t>(w) * h;
+  std::vector<double> sq(cells);
+  for (std::size_t i = 0; i < cells; ++i) sq[i] = (flags_[i] & kOccupied) ? 0.0 : kFar;
+  const int m = std::max(w, h);
+  std::vector<double> f(m), d(m), z(m + 1);
+  std::vector<int> v(m);
+  for (int x = 0; x < w; ++x) {  // columns
+    for (int y = 0; y < h; ++y) f[y] = sq[static_cast<std::size_t>(y) * w + x];
+    Edt1d(f, h, &d, &v, &z);
+    for (int y = 0; y < h; ++y) sq[static_cast<std::size_t>(y) * w + x] = d[y];
+  }
+  for (int y = 0; y < h; ++y) {  // rows
+    for (int x = 0; x < w; ++x) f[x] = sq[static_cast<std::size_t>(y) * w + x];
+    Edt1d(f, w, &d, &v, &z);
+    for (int x = 0; x < w; ++x) sq[static_cast<std::size_t>(y) * w + x] = d[x];
+  }
+  clearance_m_.resize(cells);
+  traversable_.assign(cells, 0);
+  const double res = options_.resolution_m;
+  for (std::size_t i = 0; i < cells; ++i) {
+    clearance_m_[i] = sq[i] >= 0.5 * kFar ? std::numeric_limits<float>::infinity()
+                                          : static_cast<float>(std::sqrt(sq[i]) * res);
+    const bool known = !require_explored || (flags_[i] & kExplored);
+    traversable_[i] = known && !(flags_[i] & kOccupied) && clearance_m_[i] > options_.robot_radius_m;
+  }
+}
+
+}  // namespace roomex

@@ -1,0 +1,70 @@
+// Grid: the occupancy grid of the explored map (paper section 2, lowest level), for
+// path planning. A cell is explored once it lies inside a measurement polygon, occupied
+// once a point of the obstacle band falls in it. Grows as the map grows.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "stages/types.h"
+
+namespace roomex {
+
+struct GridOptions {
+  double resolution_m = 0.05;   // cell edge
+  double robot_radius_m = 0.3;  // obstacles are inflated by this for planning
+  double margin_m = 2.0;        // extra space added whenever the grid grows
+  void Validate() const;
+};
+
+struct CellIndex {
+  int ix = 0;
+  int iy = 0;
+  bool operator==(const CellIndex& o) const { return ix == o.ix && iy == o.iy; }
+};
+
+class OccupancyGrid {
+ public:
+  enum Flag : std::uint8_t { kExplored = 1, kOccupied = 2 };
+  explicit OccupancyGrid(const GridOptions& options);
+
+  // Marks the inside of `ring` explored (even-odd over the given rings).
+  void MarkExplored(const std::vector<Ring2>& rings);
+  void MarkOccupied(const std::vector<Vec2>& points_world);
+  // Sets a rectangle of cells directly (simulation ground truth, tests).
+  void Resize(const Vec2& min_world, const Vec2& max_world);
+  void SetFlag(const CellIndex& c, std::uint8_t flag);
+
+  // Recomputes the traversable mask: explored (or any cell, if require_explored is
+  // false), and farther than robot_radius_m from every occupied cell.
+  void UpdateTraversable(bool require_explored = true);
+  bool Traversable(const CellIndex& c) const;
+  bool Inside(const CellIndex& c) const;
+  bool Occupied(const CellIndex& c) const;
+  bool Explored(const CellIndex& c) const;
+  double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
+
+  CellIndex ToCell(const Vec2& p_world) const;
+  Vec2 ToWorld(const CellIndex& c) const;  // cell centre
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double resolution_m() const { return options_.resolution_m; }
+  const GridOptions& options() const { return options_; }
+  Vec2 origin_world() const { return origin_; }
+  std::size_t Index(const CellIndex& c) const {
+    return static_cast<std::size_t>(c.iy) * width_ + c.ix;
+  }
+  std::size_t CountFlag(std::uint8_t flag) const;
+
+ private:
+  void EnsureContains(const Vec2& min_world, const Vec2& max_world);
+  GridOptions options_;
+  Vec2 origin_ = Vec2::Zero();  // world position of cell (0, 0)'s lower-left corner
+  int width_ = 0;
+  int height_ = 0;
+  std::vector<std::uint8_t> flags_;
+  std::vector<float> clearance_m_;  // distance to nearest occupied cell
+  std::vector<std::uint8_t> traversable_;
+};
+
+}  // namespace roomex

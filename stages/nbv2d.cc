@@ -1,0 +1,138 @@
+#include "stages/nbv2d.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace roomex {
+namespace {
+void Require(bool ok, const char* field, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("nbv2d.") + field + ": " + what);
+}
+bool Near(const Vec2& p, const std::vector<Vec2>& places, double r) {
+  for (const Vec2& q : places)
+    if ((p - q).norm() < r) return true;
+  return false;
+}
+}  // namespace
+
+const char* ToString(Candidate::Status s) {
+  switch (s) {
+    case Candidate::Status::kOk: return "ok";
+    case Candidate::Status::kBlocked: return "blocked";
+    case Candidate::Status::kUnreachable: return "unreachable";
+    case Candidate::Status::kVisited: return "visited";
+    case Candidate::Status::kClosed: return "closed";
+  }
+  return "?";
+}
+
+void Nbv2dOptions::Validate() const {
+  Require(candidate_distance_m > 0.0, "candidate_distance_m", "must be > 0");
+  Require(search_step_m > 0.0, "search_step_m", "must be > 0");
+  Require(search_max_m >= 0.0, "search_max_m", "must be >= 0");
+  Require(k1 >= 0.0, "k1", "must be >= 0 (0 = sensor max range)");
+  Require(k2 >= 0.0, "k2", "must be >= 0 (0 = 1/N)");
+  Require(visited_radius_m >= 0.0, "visited_radius_m", "must be >= 0");
+  Require(min_path_m > 0.0, "min_path_m", "must be > 0");
+  Require(closed_probe_m > 0.0, "closed_probe_m", "must be > 0");
+  Require(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "min_open_fraction",
+          "must be in [0, 1]");
+}
+
+double OpenFraction(const JumpEdge& je, const OccupancyGrid& grid, double probe_m) {
+  const Segment2& e = je.seg;
+  const Vec2 d = (e.b - e.a) / std::max(e.length(), 1e-12);
+  const Vec2 outward(d.y(), -d.x());  // the explored side is on the left
+  const int samples = std::max(4, static_cast<int>(std::ceil(e.length() / grid.resolution_m())));
+  int open = 0;
+  for (int i = 0; i < samples; ++i) {
+    const Vec2 p = e.a + ((i + 0.5) / samples) * (e.b - e.a) + probe_m * outward;
+    const CellIndex c = grid.ToCell(p);
+    open += !grid.Explored(c) && !grid.Occupied(c);
+  }
+  return static_cast<double>(open) / samples;
+}
+
+double SubtendedAngleRad(const Vec2& c, const Segment2& e) {
+  const Vec2 u = e.a - c, v = e.b - c;
+  const double nu = u.norm(), nv = v.norm();
+  if (nu < 1e-12 || nv < 1e-12) return 0.0;
+  return std::acos(std::clamp(u.dot(v) / (nu * nv), -1.0, 1.0));
+}
+
+Nbv2d::Nbv2d(const Nbv2dOptions& options, double sensor_max_range_m)
+    : options_(options), sensor_max_range_m_(sensor_max_range_m) {
+  options_.Validate();
+}
+
+Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
+                       const DistanceField& distances, const std::vector<Vec2>& visited,
+                       const std::vector<Vec2>& failed) const {
+  Nbv2dResult out;
+  const int n = static_cast<int>(jump_edges.size());
+  // Closed jump edges are no frontier: they get no candidate and do not count in N.
+  std::vector<char> open(n);
+  int num_open = 0;
+  for (int j = 0; j < n; ++j) {
+    open[j] = OpenFraction(jump_edges[j], grid, options_.closed_probe_m) >= options_.min_open_fraction;
+    num_open += open[j];
+  }
+  out.k1 = options_.k1 > 0 ? options_.k1 : sensor_max_range_m_;
+  out.k2 = options_.k2 > 0 ? options_.k2 : (num_open > 0 ? 1.0 / num_open : 0.0);
+  static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
+  for (int j = 0; j < n; ++j) {
+    const Segment2& e = jump_edges[j].seg;
+    const Vec2 d = (e.b - e.a) / std::max(e.length(), 1e-12);
+    const Vec2 inward(-d.y(), d.x());  // the explored side is on the left
+    Candidate c;
+    c.jump_edge = j;
+    c.status = Candidate::Status::kBlocked;
+    c.position_world = e.mid() + options_.candidate_distance_m * inward;
+    if (!open[j]) {
+      c.status = Candidate::Status::kClosed;
+      out.candidates.push_back(c);
+      continue;
+    }
+    // The spot l in front of the midpoint, or the nearest free one farther in or
+    // along the edge.
+    for (double dist = options_.candidate_distance_m;
+         dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
+         c.status == Candidate::Status::kBlocked;
+         dist += options_.search_step_m) {
+      for (double t : kAlong) {
+        const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
+        if (grid.Traversable(grid.ToCell(p))) {
+          c.position_world = p;
+          c.status = Candidate::Status::kOk;
+          break;
+        }
+      }
+    }
+    if (c.status == Candidate::Status::kOk) {
+      if (Near(c.position_world, failed, options_.visited_radius_m)) {
+        c.status = Candidate::Status::kUnreachable;
+      } else if (Near(c.position_world, visited, options_.visited_radius_m)) {
+        c.status = Candidate::Status::kVisited;
+      } else {
+        c.path_m = distances.DistanceM(c.position_world);
+        if (!std::isfinite(c.path_m)) c.status = Candidate::Status::kUnreachable;
+      }
+    }
+    if (c.status == Candidate::Status::kOk) {
+      double sum_alpha = 0.0;
+      for (int i = 0; i < n; ++i)
+        if (open[i]) sum_alpha += SubtendedAngleRad(c.position_world, jump_edges[i].seg);
+      c.distance_term = out.k1 / std::max(c.path_m, options_.min_path_m);
+      c.angle_term = out.k2 * sum_alpha;
+      c.score = c.distance_term + c.angle_term;
+      if (out.best < 0 || c.score > out.candidates[out.best].score)
+        out.best = static_cast<int>(out.candidates.size());
+    }
+    out.candidates.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace roomex

@@ -1,0 +1,72 @@
+// Next best view in 2D (paper section 2, eq. 3): one candidate per jump edge, at
+// distance l in front of its midpoint on the explored side; the criterion
+// I_j = k1 / d_j + k2 * sum_i alpha_ij picks the goal.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stages/grid.h"
+#include "stages/plan.h"
+#include "stages/polygon.h"
+
+namespace roomex {
+
+struct Nbv2dOptions {
+  double candidate_distance_m = 0.6;  // l: in front of the jump edge midpoint
+  double search_step_m = 0.1;         // step when the first spot is blocked
+  double search_max_m = 1.2;          // give up beyond l + this
+  double k1 = 0.0;                    // weight of 1/d_j; 0 = the sensor's max range
+  double k2 = 0.0;                    // weight of sum alpha; 0 = 1/N
+  double visited_radius_m = 0.4;      // a candidate this close to a past scan is spent
+  double min_path_m = 0.05;           // d_j floor, so that 1/d_j stays finite
+  // A jump edge is a frontier only if unknown space lies behind it: probed this far
+  // beyond the edge, at least min_open_fraction of the samples must be neither explored
+  // nor occupied. Jump edges that only skirt a wall (say, between door-jamb returns at a
+  // grazing angle) or separate two explored areas are closed.
+  double closed_probe_m = 0.3;
+  double min_open_fraction = 0.3;
+  void Validate() const;
+};
+
+struct Candidate {
+  enum class Status { kOk, kBlocked, kUnreachable, kVisited, kClosed };
+  Vec2 position_world = Vec2::Zero();
+  int jump_edge = -1;           // index into the jump edges
+  double path_m = 0.0;          // d_j
+  double distance_term = 0.0;   // k1 / d_j
+  double angle_term = 0.0;      // k2 * sum_i alpha_ij
+  double score = 0.0;           // I_j
+  Status status = Status::kOk;
+};
+const char* ToString(Candidate::Status s);
+
+struct Nbv2dResult {
+  std::vector<Candidate> candidates;
+  int best = -1;                // index of the chosen candidate, -1 if none
+  double k1 = 0.0;              // the weights actually used
+  double k2 = 0.0;
+};
+
+class Nbv2d {
+ public:
+  Nbv2d(const Nbv2dOptions& options, double sensor_max_range_m);
+  // `visited` are past scan positions, `failed` goals the robot could not reach; a
+  // candidate within visited_radius_m of either is spent. `grid` must have an
+  // up-to-date traversable mask and `distances` must start at the robot.
+  Nbv2dResult Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
+                  const DistanceField& distances, const std::vector<Vec2>& visited,
+                  const std::vector<Vec2>& failed) const;
+
+ private:
+  Nbv2dOptions options_;
+  double sensor_max_range_m_;
+};
+
+// The fraction of samples just beyond `e` (on its unexplored side) that are unknown.
+double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m);
+
+// The angle at `c` of the triangle (c, e.a, e.b), in [0, pi].
+double SubtendedAngleRad(const Vec2& c, const Segment2& e);
+
+}  // namespace roomex

@@ -1,0 +1,177 @@
+#include "stages/plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <stdexcept>
+
+namespace roomex {
+namespace {
+constexpr float kInfF = std::numeric_limits<float>::infinity();
+constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+constexpr double kCost[8] = {1, 1, 1, 1, M_SQRT2, M_SQRT2, M_SQRT2, M_SQRT2};
+
+// The traversable cell nearest to `p` within `snap_m`, or false.
+bool SnapToTraversable(const OccupancyGrid& g, const Vec2& p, double snap_m, CellIndex* out) {
+  const CellIndex c = g.ToCell(p);
+  if (g.Traversable(c)) {
+    *out = c;
+    return true;
+  }
+  const int r = static_cast<int>(std::ceil(snap_m / g.resolution_m()));
+  double best = std::numeric_limits<double>::infinity();
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx) {
+      const CellIndex n{c.ix + dx, c.iy + dy};
+      const double d = std::hypot(dx, dy) * g.resolution_m();
+      if (d <= snap_m && d < best && g.Traversable(n)) {
+        best = d;
+        *out = n;
+      }
+    }
+  return std::isfinite(best);
+}
+
+// Every cell on the straight line between two cells is traversable.
+bool LineOfSight(const OccupancyGrid& g, const Vec2& a, const Vec2& b) {
+  const double len = (b - a).norm();
+  const int steps = static_cast<int>(std::ceil(len / (0.25 * g.resolution_m()))) + 1;
+  for (int i = 0; i <= steps; ++i)
+    if (!g.Traversable(g.ToCell(a + (b - a) * (static_cast<double>(i) / steps)))) return false;
+  return true;
+}
+
+struct QueueItem {
+  double f;
+  std::size_t idx;
+  bool operator>(const QueueItem& o) const { return f > o.f; }
+};
+}  // namespace
+
+const char* ToString(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kStartBlocked: return "start_blocked";
+    case PlanStatus::kGoalBlocked: return "goal_blocked";
+    case PlanStatus::kNoPath: return "no_path";
+  }
+  return "?";
+}
+
+void PlanOptions::Validate() const {
+  if (!(start_snap_m >= 0.0 && start_snap_m < 5.0))
+    throw std::invalid_argument("plan.start_snap_m: must be in [0, 5)");
+}
+
+PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
+                    const PlanOptions& options) {
+  PlanResult res;
+  CellIndex s, t;
+  if (!SnapToTraversable(g, start, options.start_snap_m, &s)) {
+    res.status = PlanStatus::kStartBlocked;
+    return res;
+  }
+  t = g.ToCell(goal);
+  if (!g.Traversable(t)) {
+    res.status = PlanStatus::kGoalBlocked;
+    return res;
+  }
+  const int w = g.width();
+  const std::size_t cells = static_cast<std::size_t>(w) * g.height();
+  std::vector<float> cost(cells, kInfF);
+  std::vector<std::int32_t> parent(cells, -1);
+  std::vector<char> closed(cells, 0);
+  auto h = [&](const CellIndex& c) {  // octile distance, admissible on 8-connected grids
+    const double dx = std::abs(c.ix - t.ix), dy = std::abs(c.iy - t.iy);
+    return (std::max(dx, dy) + (M_SQRT2 - 1.0) * std::min(dx, dy));
+  };
+  std::priority_queue<QueueItem, std::vector<QueueItem>, std::greater<>> open;
+  const std::size_t si = g.Index(s), ti = g.Index(t);
+  cost[si] = 0;
+  open.push({h(s), si});
+  while (!open.empty()) {
+    const std::size_t i = open.top().idx;
+    open.pop();
+    if (closed[i]) continue;
+    closed[i] = 1;
+    if (i == ti) break;
+    const CellIndex c{static_cast<int>(i % w), static_cast<int>(i / w)};
+    for (int d = 0; d < 8; ++d) {
+      const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
+      if (!g.Traversable(n)) continue;
+      const std::size_t ni = g.Index(n);
+      const double nc = cost[i] + kCost[d];
+      if (nc < cost[ni]) {
+        cost[ni] = static_cast<float>(nc);
+        parent[ni] = static_cast<std::int32_t>(i);
+        open.push({nc + h(n), ni});
+      }
+    }
+  }
+  if (!closed[ti]) {
+    res.status = PlanStatus::kNoPath;
+    return res;
+  }
+  std::vector<Vec2> cells_path;
+  for (std::int64_t i = static_cast<std::int64_t>(ti); i >= 0; i = parent[i]) {
+    cells_path.push_back(g.ToWorld({static_cast<int>(i % w), static_cast<int>(i / w)}));
+    if (static_cast<std::size_t>(i) == si) break;
+  }
+  std::reverse(cells_path.begin(), cells_path.end());
+  cells_path.front() = start;  // the robot starts where it is, not at a cell centre
+  cells_path.back() = goal;
+  // Shorten by line of sight (string pulling), so the length is not the staircase's.
+  res.path_world.push_back(cells_path.front());
+  std::size_t anchor = 0;
+  while (anchor + 1 < cells_path.size()) {
+    std::size_t far = anchor + 1;
+    while (far + 1 < cells_path.size() && LineOfSight(g, cells_path[anchor], cells_path[far + 1]))
+      ++far;
+    res.path_world.push_back(cells_path[far]);
+    anchor = far;
+  }
+  for (std::size_t i = 1; i < res.path_world.size(); ++i)
+    res.length_m += (res.path_world[i] - res.path_world[i - 1]).norm();
+  res.status = PlanStatus::kOk;
+  return res;
+}
+
+DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const PlanOptions& options)
+    : grid_(&g) {
+  const int w = g.width();
+  const std::size_t cells = static_cast<std::size_t>(w) * g.height();
+  dist_m_.assign(cells, kInfF);
+  CellIndex s;
+  if (!SnapToTraversable(g, start, options.start_snap_m, &s)) return;
+  start_ok_ = true;
+  const double res = g.resolution_m();
+  std::priority_queue<QueueItem, std::vector<QueueItem>, std::greater<>> open;
+  const std::size_t si = g.Index(s);
+  dist_m_[si] = static_cast<float>((g.ToWorld(s) - start).norm());
+  open.push({static_cast<double>(dist_m_[si]), si});
+  while (!open.empty()) {
+    const QueueItem top = open.top();
+    open.pop();
+    if (top.f > dist_m_[top.idx]) continue;
+    const CellIndex c{static_cast<int>(top.idx % w), static_cast<int>(top.idx / w)};
+    for (int d = 0; d < 8; ++d) {
+      const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
+      if (!g.Traversable(n)) continue;
+      const std::size_t ni = g.Index(n);
+      const float nd = static_cast<float>(top.f + kCost[d] * res);
+      if (nd < dist_m_[ni]) {
+        dist_m_[ni] = nd;
+        open.push({static_cast<double>(nd), ni});
+      }
+    }
+  }
+}
+
+double DistanceField::DistanceM(const Vec2& p) const {
+  const CellIndex c = grid_->ToCell(p);
+  if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
+  return dist_m_[grid_->Index(c)];
+}
+
+}  // namespace roomex

@@ -1,0 +1,44 @@
+// Plan: shortest paths on an occupancy grid's traversable cells (8-connected).
+// A* for one goal; a Dijkstra distance field for the path lengths d_j to many goals.
+#pragma once
+
+#include <limits>
+#include <vector>
+
+#include "stages/grid.h"
+
+namespace roomex {
+
+enum class PlanStatus { kOk, kStartBlocked, kGoalBlocked, kNoPath };
+const char* ToString(PlanStatus s);
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kNoPath;
+  std::vector<Vec2> path_world;  // start ... goal, shortened by line of sight
+  double length_m = 0.0;         // length of path_world
+};
+
+// The start cell may be non-traversable (a robot grazing an inflated obstacle): the
+// search then starts from the nearest traversable cell within `start_snap_m`.
+struct PlanOptions {
+  double start_snap_m = 0.3;
+  void Validate() const;
+};
+
+PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& goal,
+                    const PlanOptions& options = {});
+
+// Path lengths from `start` to every traversable cell (infinity where unreachable).
+class DistanceField {
+ public:
+  DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
+  double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
+  bool start_ok() const { return start_ok_; }
+
+ private:
+  const OccupancyGrid* grid_;
+  std::vector<float> dist_m_;
+  bool start_ok_ = false;
+};
+
+}  // namespace roomex

@@ -1,0 +1,85 @@
+// Polygon (paper section 2): the measurement polygon P_i of one scan and the
+// exploration polygon EP_i = EP_{i-1} ∪ P_i, with its jump edges.
+// The union runs on CGAL's exact kernel; CGAL stays inside polygon.cc.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stages/slice.h"
+#include "stages/types.h"
+#include "stages/vectorize.h"
+
+namespace roomex {
+
+enum class EdgeKind : std::uint8_t { kReal, kJump };
+
+// P_i: a simple counter-clockwise polygon; edge i runs from vertices[i] to vertices[i+1].
+struct MeasurementPolygon {
+  Ring2 vertices;
+  std::vector<EdgeKind> kinds;  // one per edge
+  Vec2 origin_world = Vec2::Zero();
+  std::vector<Segment2> RealEdges() const;
+  std::vector<Segment2> JumpEdges() const;
+};
+
+struct PolygonOptions {
+  double corner_join_m = 0.15;       // gap between segment ends closed as a real corner
+  bool keep_unsegmented_points = true;  // see README: never claim space behind a return
+  double min_jump_edge_m = 0.6;      // Δr: shorter jump edges of EP are dropped
+  double min_area_m2 = 1e-4;         // smaller polygons are degenerate
+  void Validate() const;
+};
+
+// Result of checking a ring before it is given to CGAL.
+struct RingCheck {
+  enum class Problem { kNone, kTooFewVertices, kNonFinite, kZeroArea, kSelfIntersecting,
+                       kRepeatedVertex };
+  Problem problem = Problem::kNone;
+  std::string message;               // names the problem and where it is
+  bool ok() const { return problem == Problem::kNone; }
+};
+
+// Simple, finite, non-zero area, no repeated vertex. Orientation is not checked here.
+RingCheck CheckRing(const Ring2& ring, double min_area_m2);
+double SignedArea(const Ring2& ring);
+
+// Builds P_i from a profile and its segments. Segments replace the returns they cover;
+// other returns stay as vertices (keep_unsegmented_points) and every edge that is not
+// part of a segment or a corner is a jump edge.
+MeasurementPolygon BuildMeasurementPolygon(const RangeProfile& profile, const Segments& segs,
+                                           const PolygonOptions& options);
+
+struct JumpEdge {
+  Segment2 seg;        // directed so that the explored side is on the left
+  double length_m() const { return seg.length(); }
+};
+
+class ExplorationPolygon {
+ public:
+  explicit ExplorationPolygon(const PolygonOptions& options);
+  ~ExplorationPolygon();
+  ExplorationPolygon(ExplorationPolygon&&) noexcept;
+  ExplorationPolygon& operator=(ExplorationPolygon&&) noexcept;
+
+  // EP <- EP ∪ P. Refuses (kInvalidInput, with `error`) a polygon that fails CheckRing;
+  // EP is then unchanged.
+  StageStatus Add(const MeasurementPolygon& p, std::string* error = nullptr);
+  // Union with a plain region whose edges are all real (tests, fixtures).
+  bool empty() const;
+  double AreaM2() const;
+  std::vector<PolygonWithHoles2> Regions() const;
+  // Jump edges of EP at least min_jump_edge_m long (collinear pieces merged).
+  std::vector<JumpEdge> JumpEdges() const;
+  // Every boundary edge of EP with its kind (for figures).
+  std::vector<std::pair<Segment2, EdgeKind>> BoundaryEdges() const;
+  bool Contains(const Vec2& p) const;
+  int num_real_edges() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace roomex

@@ -1,0 +1,38 @@
+// The scanner's geometry: what it can see. Shared by the planners (range, field of
+// view) and the simulator (which rays to cast). Loaded from configs/sensors/*.yaml.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace roomex {
+
+struct SensorOptions {
+  enum class Model {
+    kSpinning,  // beams at fixed elevations, rotating about the sensor's z axis
+    kPanTilt,   // a planar scanner (scan plane = sensor x-y) nodded about its y axis
+  };
+  std::string name = "scanner360";   // human-readable name
+  Model model = Model::kSpinning;    // how the beams are arranged
+  double mount_height_m = 1.0;       // sensor origin above the floor
+  double min_range_m = 0.3;          // returns closer than this are dropped
+  double max_range_m = 30.0;         // returns farther than this are dropped
+  double range_noise_sigma_m = 0.005;  // Gaussian range noise (simulation)
+  double azimuth_min_deg = -180.0;   // horizontal field of view, start
+  double azimuth_max_deg = 180.0;    // horizontal field of view, end (exclusive at 360)
+  double azimuth_step_deg = 0.5;     // horizontal angular step
+  // Spinning: beam elevations. Either an explicit list or min/max/step.
+  std::vector<double> beam_elevations_deg;  // if non-empty, overrides min/max/step
+  double elevation_min_deg = -60.0;  // lowest beam (spinning) or lowest tilt (pan-tilt)
+  double elevation_max_deg = 70.0;   // highest beam (spinning) or highest tilt (pan-tilt)
+  double elevation_step_deg = 1.0;   // beam or tilt step
+
+  // Every elevation (spinning) or tilt (pan-tilt) angle in degrees, ascending.
+  std::vector<double> Elevations() const;
+  // Every azimuth in degrees.
+  std::vector<double> Azimuths() const;
+  // Throws std::invalid_argument naming the field when a value is out of range.
+  void Validate() const;
+};
+
+}  // namespace roomex

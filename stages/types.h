@@ -1,0 +1,55 @@
+// Plain data passed between the stages. Frames and units are in the names:
+// `_world` is the fixed map frame (z up, floor at z = 0), `_sensor` the scanner frame,
+// lengths are metres, angles radians unless a name says otherwise.
+#pragma once
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace roomex {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Vec2 = Eigen::Vector2d;
+
+// One 3D scan taken from a standing position.
+struct Scan {
+  int id = 0;                                              // unique, increasing
+  double stamp_s = 0.0;                                    // time of the scan
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+  Cloud::Ptr points_sensor;                                // points in the sensor frame
+};
+
+// A planar robot pose in the world frame.
+struct Pose2 {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double yaw_rad = 0.0;
+  Vec2 xy() const { return {x_m, y_m}; }
+};
+
+// A straight edge in the world plane; a line segment from `a` to `b`.
+struct Segment2 {
+  Vec2 a = Vec2::Zero();
+  Vec2 b = Vec2::Zero();
+  double length() const { return (b - a).norm(); }
+  Vec2 mid() const { return 0.5 * (a + b); }
+};
+
+// A simple polygon: vertices in order, no repeated closing vertex.
+using Ring2 = std::vector<Vec2>;
+
+// A region of the plane: one counter-clockwise outer ring, clockwise holes.
+struct PolygonWithHoles2 {
+  Ring2 outer;
+  std::vector<Ring2> holes;
+};
+
+// Result of a stage that can refuse its input.
+enum class StageStatus { kOk, kEmptyInput, kInvalidInput };
+
+}  // namespace roomex

@@ -1,0 +1,17 @@
+# One test executable per folder of the source tree.
+roomex_test(roomex_stages_test
+  SOURCES stages/synthetic.cc stages/slice_test.cc stages/vectorize_test.cc
+          stages/polygon_test.cc stages/grid_plan_test.cc stages/nbv2d_test.cc
+  DEPS roomex_stages)
+roomex_test(roomex_io_test
+  SOURCES io/config_test.cc io/run_folder_test.cc
+  DEPS roomex_io)
+roomex_test(roomex_sim_test
+  SOURCES sim/world_test.cc sim/scanner_test.cc sim/robot_test.cc
+  DEPS roomex_sim)
+roomex_test(roomex_pipeline_test
+  SOURCES stages/synthetic.cc pipeline/explorer_test.cc
+  DEPS roomex_pipeline)
+roomex_test(roomex_apps_test
+  SOURCES apps/explore_test.cc
+  DEPS roomex_app)

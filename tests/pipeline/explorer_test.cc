@@ -1,0 +1,92 @@
+#include "pipeline/explorer.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "tests/stages/synthetic.h"
+
+namespace roomex {
+namespace {
+
+Scan ScanAt(const test::Walls& w, const Vec2& at, int id) {
+  test::ScanSpec spec;
+  spec.origin = at;
+  spec.noise_sigma_m = 0.005;
+  spec.seed = 11 + id;
+  return test::SyntheticScan(w, spec, id);
+}
+
+// Drives the explorer with synthetic scans taken wherever it asks to go.
+TEST(ExplorerTest, ExploresTwoRoomsJoinedByADoor) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  Explorer ex{PipelineOptions{}};
+  Vec2 at(2.0, 2.0);
+  Decision d;
+  int scans = 0;
+  for (; scans < 10; ++scans) {
+    d = ex.ProcessScan(ScanAt(w, at, scans));
+    if (d.kind == Decision::Kind::kExplorationDone) break;
+    at = d.goal.xy();
+  }
+  EXPECT_EQ(d.kind, Decision::Kind::kExplorationDone);
+  EXPECT_LE(scans + 1, 5);
+  EXPECT_GT(ex.scans().size(), 1) << "a second scan, beyond the door, was needed";
+  EXPECT_NEAR(ex.exploration_polygon().AreaM2(), 36.0, 0.7);
+  EXPECT_EQ(d.open_jump_edges, 0);
+}
+
+TEST(ExplorerTest, FirstDecisionLeadsTowardsTheDoor) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  Explorer ex{PipelineOptions{}};
+  const Decision d = ex.ProcessScan(ScanAt(w, {2.0, 2.0}, 0));
+  ASSERT_EQ(d.kind, Decision::Kind::kGoal);
+  ASSERT_GE(d.nbv2d.best, 0);
+  // Candidates stand inside what was seen, in front of jump edges into room B.
+  EXPECT_TRUE(ex.exploration_polygon().Contains(d.goal.xy()));
+  EXPECT_GT(d.goal.x_m, 4.0);
+  for (const char* stage : {"slice", "vectorize", "polygon", "grid", "plan", "nbv2d"})
+    EXPECT_EQ(d.times_ms.count(stage), 1u) << stage;
+}
+
+TEST(ExplorerTest, NanAndEmptyScansAreNoOps) {
+  const test::Walls w = test::RectangleRoom(6, 4);
+  Explorer ex{PipelineOptions{}};
+  ex.ProcessScan(ScanAt(w, {3, 2}, 0));
+  const double area = ex.exploration_polygon().AreaM2();
+  Scan nan_scan;
+  nan_scan.id = 1;
+  nan_scan.points_sensor.reset(new Cloud);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int i = 0; i < 100; ++i) nan_scan.points_sensor->push_back(pcl::PointXYZ(nan, nan, nan));
+  nan_scan.T_world_sensor.translation() = Eigen::Vector3d(3, 2, 1);
+  const Decision d1 = ex.ProcessScan(nan_scan);
+  EXPECT_NE(d1.note.find("dropped 100 non-finite points"), std::string::npos) << d1.note;
+  EXPECT_NE(d1.note.find("map unchanged"), std::string::npos);
+  Scan empty;
+  empty.id = 2;
+  empty.points_sensor.reset(new Cloud);
+  ex.ProcessScan(empty);
+  EXPECT_DOUBLE_EQ(ex.exploration_polygon().AreaM2(), area);
+  EXPECT_EQ(ex.scans().size(), 3) << "every scan is kept in the store";
+}
+
+TEST(ExplorerTest, UnreachableGoalIsNotChosenAgain) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  Explorer ex{PipelineOptions{}};
+  const Decision d = ex.ProcessScan(ScanAt(w, {2.0, 2.0}, 0));
+  ASSERT_EQ(d.kind, Decision::Kind::kGoal);
+  const Decision d2 = ex.GoalUnreachable(d.goal.xy());
+  if (d2.kind == Decision::Kind::kGoal) {
+    EXPECT_GT((d2.goal.xy() - d.goal.xy()).norm(), 0.3);
+  }
+}
+
+TEST(ExplorerTest, RejectsInconsistentOptions) {
+  PipelineOptions o;
+  o.nbv2d.candidate_distance_m = 0.2;  // must exceed the sensor's minimum range (0.3)
+  EXPECT_THROW(Explorer{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace roomex

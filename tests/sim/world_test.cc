@@ -1,0 +1,612 @@
+// Known-answer tests for the world loaders: boxes, the YAML world format (doors, strict
+// parsing, the bundled worlds), PNG floor plans and STL / OBJ meshes.
+#include "sim/world.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace roomex::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string WorldPath(const std::string& file) {
+  return std::string(ROOMEX_SOURCE_DIR) + "/data/worlds/" + file;
+}
+
+std::string TempPath(const std::string& file) {
+  std::string dir = ::testing::TempDir();
+  if (!dir.empty() && dir.back() != '/') dir += '/';
+  return dir + "roomex_world_test_" + file;
+}
+
+void WriteFile(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  ASSERT_TRUE(out.good()) << path;
+}
+
+// The message of the std::runtime_error thrown by `f`, or "" if it does not throw.
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+#define EXPECT_CONTAINS(haystack, needle)                                         \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos)                \
+      << "'" << (haystack) << "' does not contain '" << (needle) << "'"
+
+// Distance along a ray (unit `dir`) to the nearest triangle (Moller-Trumbore), or inf.
+double CastM(const TriangleMesh& mesh, const Eigen::Vector3d& origin,
+             const Eigen::Vector3d& dir, double max_m) {
+  double best = kInf;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d v0 = mesh.vertices[t[0]].cast<double>();
+    const Eigen::Vector3d e1 = mesh.vertices[t[1]].cast<double>() - v0;
+    const Eigen::Vector3d e2 = mesh.vertices[t[2]].cast<double>() - v0;
+    const Eigen::Vector3d p = dir.cross(e2);
+    const double det = e1.dot(p);
+    if (std::abs(det) < 1e-12) continue;
+    const Eigen::Vector3d s = origin - v0;
+    const double u = s.dot(p) / det;
+    if (u < 0.0 || u > 1.0) continue;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = dir.dot(q) / det;
+    if (v < 0.0 || u + v > 1.0) continue;
+    const double d = e2.dot(q) / det;
+    if (d >= 0.0 && d <= max_m && d < best) best = d;
+  }
+  return best;
+}
+
+void ExpectBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& min,
+               const Eigen::Vector3d& max, double tol = 1e-5) {
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(box.min()[i], min[i], tol) << "min[" << i << "]";
+    EXPECT_NEAR(box.max()[i], max[i], tol) << "max[" << i << "]";
+  }
+}
+
+// ---- minimal writers for the test's own files -----------------------------------------
+
+// An 8-bit grayscale PNG with uncompressed (stored) deflate blocks; rows top to bottom.
+std::string EncodePng(int width, int height, const std::vector<std::uint8_t>& pixels) {
+  std::uint32_t table[256];
+  for (std::uint32_t n = 0; n < 256; ++n) {
+    std::uint32_t c = n;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[n] = c;
+  }
+  auto be32 = [](std::string* s, std::uint32_t v) {
+    for (int k = 3; k >= 0; --k) s->push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
+  };
+  auto chunk = [&](std::string* png, const char* type, const std::string& data) {
+    be32(png, static_cast<std::uint32_t>(data.size()));
+    const std::string body = std::string(type, 4) + data;
+    std::uint32_t crc = 0xFFFFFFFFu;
+    for (unsigned char ch : body) crc = table[(crc ^ ch) & 0xFF] ^ (crc >> 8);
+    *png += body;
+    be32(png, crc ^ 0xFFFFFFFFu);
+  };
+  std::string raw;
+  for (int r = 0; r < height; ++r) {
+    raw.push_back('\0');  // filter type 0
+    for (int c = 0; c < width; ++c) raw.push_back(static_cast<char>(pixels[r * width + c]));
+  }
+  std::string z = "\x78\x01";
+  for (std::size_t pos = 0; pos < raw.size() || pos == 0;) {
+    const std::size_t len = std::min<std::size_t>(65535, raw.size() - pos);
+    const bool last = pos + len == raw.size();
+    z.push_back(last ? '\x01' : '\x00');
+    z.push_back(static_cast<char>(len & 0xFF));
+    z.push_back(static_cast<char>(len >> 8));
+    z.push_back(static_cast<char>(~len & 0xFF));
+    z.push_back(static_cast<char>((~len >> 8) & 0xFF));
+    z += raw.substr(pos, len);
+    pos += len;
+    if (last) break;
+  }
+  std::uint32_t a = 1, b = 0;
+  for (unsigned char ch : raw) {
+    a = (a + ch) % 65521;
+    b = (b + a) % 65521;
+  }
+  be32(&z, (b << 16) | a);
+  std::string ihdr;
+  be32(&ihdr, static_cast<std::uint32_t>(width));
+  be32(&ihdr, static_cast<std::uint32_t>(height));
+  ihdr += std::string("\x08\x00\x00\x00\x00", 5);  // 8 bit, grayscale, no interlace
+  std::string png = "\x89PNG\r\n\x1a\n";
+  chunk(&png, "IHDR", ihdr);
+  chunk(&png, "IDAT", z);
+  chunk(&png, "IEND", "");
+  return png;
+}
+
+std::string EncodeBinaryStl(const TriangleMesh& mesh, const std::string& header) {
+  std::string out(80, '\0');
+  std::memcpy(out.data(), header.data(), std::min<std::size_t>(80, header.size()));
+  const auto n = static_cast<std::uint32_t>(mesh.triangles.size());
+  out.append(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& t : mesh.triangles) {
+    const float normal[3] = {0, 0, 0};
+    out.append(reinterpret_cast<const char*>(normal), 12);
+    for (int k = 0; k < 3; ++k) out.append(reinterpret_cast<const char*>(mesh.vertices[t[k]].data()), 12);
+    out.append(2, '\0');
+  }
+  return out;
+}
+
+std::string EncodeAsciiStl(const TriangleMesh& mesh) {
+  std::ostringstream s;
+  s << "solid test\n";
+  for (const auto& t : mesh.triangles) {
+    s << "  facet normal 0 0 0\n    outer loop\n";
+    for (int k = 0; k < 3; ++k) {
+      const auto& v = mesh.vertices[t[k]];
+      s << "      vertex " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    }
+    s << "    endloop\n  endfacet\n";
+  }
+  s << "endsolid test\n";
+  return s.str();
+}
+
+// ---- TriangleMesh ----------------------------------------------------------------------
+
+TEST(WorldTest, AddBoxGivesTwelveOutwardTrianglesAndItsBounds) {
+  TriangleMesh mesh;
+  const Eigen::Vector3d center(1.0, 2.0, 3.0), size(2.0, 4.0, 6.0);
+  mesh.AddBox(center, size, 0.0);
+  ASSERT_EQ(mesh.triangles.size(), 12u);
+  EXPECT_EQ(mesh.vertices.size(), 8u);
+  ExpectBox(mesh.Bounds(), {0.0, 0.0, 0.0}, {2.0, 4.0, 6.0});
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[t[1]].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[t[2]].cast<double>();
+    const Eigen::Vector3d normal = (b - a).cross(c - a);
+    EXPECT_GT(normal.norm(), 0.0);
+    EXPECT_GT(normal.dot((a + b + c) / 3.0 - center), 0.0) << "inward-facing triangle";
+  }
+}
+
+TEST(WorldTest, AddBoxRotatesAboutTheVerticalAxis) {
+  TriangleMesh quarter;
+  quarter.AddBox({0.0, 0.0, 1.0}, {4.0, 2.0, 2.0}, kPi / 2.0);
+  ExpectBox(quarter.Bounds(), {-1.0, -2.0, 0.0}, {1.0, 2.0, 2.0});
+  TriangleMesh eighth;
+  eighth.AddBox({5.0, 0.0, 0.5}, {2.0, 2.0, 1.0}, kPi / 4.0);
+  const double r = std::sqrt(2.0);
+  ExpectBox(eighth.Bounds(), {5.0 - r, -r, 0.0}, {5.0 + r, r, 1.0});
+}
+
+TEST(WorldTest, AppendOffsetsIndicesAndEmptyMeshHasEmptyBounds) {
+  EXPECT_TRUE(TriangleMesh{}.Bounds().isEmpty());
+  TriangleMesh a, b;
+  a.AddBox({0, 0, 0}, {1, 1, 1}, 0.0);
+  b.AddBox({10, 0, 0}, {1, 1, 1}, 0.0);
+  a.Append(b);
+  ASSERT_EQ(a.triangles.size(), 24u);
+  for (std::size_t i = 12; i < 24; ++i) {
+    for (int k = 0; k < 3; ++k) EXPECT_GE(a.triangles[i][k], 8u);
+  }
+  ExpectBox(a.Bounds(), {-0.5, -0.5, -0.5}, {10.5, 0.5, 0.5});
+}
+
+// ---- YAML worlds -----------------------------------------------------------------------
+
+TEST(WorldTest, LoadsTheBoxRoom) {
+  const World world = World::LoadAny(WorldPath("box_room.yaml"));
+  EXPECT_EQ(world.name, "box_room");
+  EXPECT_DOUBLE_EQ(world.start.x_m, 3.0);
+  EXPECT_DOUBLE_EQ(world.start.y_m, 2.0);
+  EXPECT_DOUBLE_EQ(world.start.yaw_rad, 0.0);
+  EXPECT_DOUBLE_EQ(world.wall_height_m, 2.6);
+  EXPECT_EQ(world.mesh.triangles.size(), 6u * 12u);  // 4 walls, floor, ceiling
+  ExpectBox(world.mesh.Bounds(), {-0.5, -0.5, -0.1}, {6.5, 4.5, 2.7});
+  // From the centre, the inner faces of the walls (0.06 m half thickness).
+  const Eigen::Vector3d o(3.0, 2.0, 1.3);
+  EXPECT_NEAR(CastM(world.mesh, o, Eigen::Vector3d::UnitX(), 20.0), 2.94, 1e-5);
+  EXPECT_NEAR(CastM(world.mesh, o, -Eigen::Vector3d::UnitY(), 20.0), 1.94, 1e-5);
+  EXPECT_NEAR(CastM(world.mesh, o, Eigen::Vector3d::UnitZ(), 20.0), 1.3, 1e-5);
+  EXPECT_NEAR(CastM(world.mesh, o, -Eigen::Vector3d::UnitZ(), 20.0), 1.3, 1e-5);
+}
+
+TEST(WorldTest, DoorCutsAGapThroughTheWall) {
+  const World world = World::LoadAny(WorldPath("two_rooms.yaml"));
+  EXPECT_EQ(world.name, "two_rooms");
+  ExpectBox(world.mesh.Bounds(), {-0.5, -0.5, -0.1}, {9.5, 4.5, 2.7});
+  // The door is at (5, 2), 1.0 m wide, in the wall x = 5 (0.12 m thick).
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  for (double z : {0.3, 1.3, 2.5}) {
+    EXPECT_EQ(CastM(world.mesh, {4.8, 2.0, z}, x, 0.4), kInf) << "z " << z;
+    EXPECT_EQ(CastM(world.mesh, {4.8, 2.45, z}, x, 0.4), kInf) << "z " << z;
+    EXPECT_NEAR(CastM(world.mesh, {4.8, 2.55, z}, x, 0.4), 0.14, 1e-5) << "z " << z;
+    EXPECT_NEAR(CastM(world.mesh, {4.8, 1.2, z}, x, 0.4), 0.14, 1e-5) << "z " << z;
+  }
+  // The wardrobe in room B is 2.0 m high, the table in room A 0.75 m.
+  EXPECT_NEAR(CastM(world.mesh, {8.6, 3.0, 2.5}, -Eigen::Vector3d::UnitZ(), 5.0), 0.5, 1e-5);
+  EXPECT_NEAR(CastM(world.mesh, {1.5, 3.0, 2.5}, -Eigen::Vector3d::UnitZ(), 5.0), 1.75, 1e-5);
+}
+
+TEST(WorldTest, DoorWithAHeightKeepsALintel) {
+  const std::string path = TempPath("lintel.yaml");
+  WriteFile(path,
+            "start: [1, 1, 0]\nfloor: false\nceiling: false\n"
+            "walls: [{points: [[0, 0], [4, 0]]}]\n"
+            "doors: [{center: [2, 0], width_m: 1.0, height_m: 2.0}]\n");
+  const World world = LoadYamlWorld(path);
+  EXPECT_EQ(world.name, "roomex_world_test_lintel");
+  const Eigen::Vector3d y = Eigen::Vector3d::UnitY();
+  EXPECT_EQ(CastM(world.mesh, {2.0, -0.5, 1.0}, y, 1.0), kInf);
+  EXPECT_NEAR(CastM(world.mesh, {2.0, -0.5, 2.3}, y, 1.0), 0.44, 1e-5);
+  EXPECT_NEAR(CastM(world.mesh, {1.0, -0.5, 1.0}, y, 1.0), 0.44, 1e-5);
+  // Segments extend by half the thickness at both ends.
+  ExpectBox(world.mesh.Bounds(), {-0.06, -0.06, 0.0}, {4.06, 0.06, 2.6});
+}
+
+TEST(WorldTest, FurnitureTypesHaveTheirShapes) {
+  const std::string path = TempPath("furniture.yaml");
+  WriteFile(path,
+            "start: [1, 1, 0]\nfloor: false\nceiling: false\n"
+            "walls: [{points: [[0, 0], [10, 0]]}]\n"
+            "furniture:\n"
+            "  - {type: box, center: [1, 5], size: [1, 2, 0.5], z_m: 1.0}\n"
+            "  - {type: table, center: [4, 5], size: [2, 1]}\n"
+            "  - {type: chair, center: [7, 5]}\n"
+            "  - {type: wardrobe, center: [9, 5], size: [1, 0.6]}\n");
+  const World world = LoadYamlWorld(path);
+  // wall 1 + box 1 + table 5 + chair 6 + wardrobe 1 boxes.
+  EXPECT_EQ(world.mesh.triangles.size(), 14u * 12u);
+  const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(CastM(world.mesh, {1, 5, 3}, down, 5), 1.5, 1e-5);    // box top at 1.5
+  EXPECT_EQ(CastM(world.mesh, {1, 5, 0.5}, down, 5), kInf);  // floating box
+  EXPECT_NEAR(CastM(world.mesh, {4, 5, 3}, down, 5), 2.25, 1e-5);   // table top 0.75
+  EXPECT_EQ(CastM(world.mesh, {4, 5, 0.5}, down, 5), kInf);  // under the table
+  EXPECT_NEAR(CastM(world.mesh, {2.5, 4.525, 0.3}, Eigen::Vector3d::UnitX(), 5), 0.5, 1e-5);  // leg
+  EXPECT_NEAR(CastM(world.mesh, {7.1, 5, 3}, down, 5), 2.55, 1e-5);  // seat top 0.45
+  EXPECT_NEAR(CastM(world.mesh, {6.8, 5, 3}, down, 5), 2.1, 1e-5);   // backrest 0.9
+  EXPECT_NEAR(CastM(world.mesh, {9, 5, 3}, down, 5), 1.0, 1e-5);     // wardrobe 2.0
+}
+
+TEST(WorldTest, LoadsTheOfficeAndEveryFreePlaceIsReachable) {
+  const World world = World::LoadAny(WorldPath("office.yaml"));
+  EXPECT_EQ(world.name, "office");
+  EXPECT_DOUBLE_EQ(world.wall_height_m, 2.6);
+  EXPECT_GT(world.start.y_m, 8.3);  // in the corridor
+  EXPECT_LT(world.start.y_m, 9.7);
+  ExpectBox(world.mesh.Bounds(), {-0.5, -0.5, -0.1}, {30.5, 18.5, 2.7});
+  ASSERT_EQ(world.mesh.triangles.size() % 12, 0u);
+  ASSERT_EQ(world.mesh.vertices.size(), world.mesh.triangles.size() / 12 * 8);
+
+  // Rasterise every box that reaches into 0.02-2.0 m onto a 5 cm grid, inflate by the
+  // robot radius 0.3 m and flood-fill from the start: all free cells inside the outer
+  // wall must be reachable.
+  const double res = 0.05;
+  const int nx = 600, ny = 360;  // [0, 30] x [0, 18]
+  std::vector<std::uint8_t> occ(static_cast<std::size_t>(nx * ny), 0);
+  for (std::size_t b = 0; b < world.mesh.vertices.size() / 8; ++b) {
+    const auto* v = &world.mesh.vertices[8 * b];
+    double z0 = kInf, z1 = -kInf;
+    for (int k = 0; k < 8; ++k) {
+      z0 = std::min<double>(z0, v[k].z());
+      z1 = std::max<double>(z1, v[k].z());
+    }
+    if (z1 <= 0.02 || z0 >= 2.0) continue;
+    const Eigen::Vector2d q[4] = {v[0].head<2>().cast<double>(), v[1].head<2>().cast<double>(),
+                                  v[3].head<2>().cast<double>(), v[2].head<2>().cast<double>()};
+    Eigen::AlignedBox2d footprint;
+    for (const auto& corner : q) footprint.extend(corner);
+    const int i0 = std::max(0, static_cast<int>(footprint.min().x() / res) - 1);
+    const int i1 = std::min(nx - 1, static_cast<int>(footprint.max().x() / res) + 1);
+    const int j0 = std::max(0, static_cast<int>(footprint.min().y() / res) - 1);
+    const int j1 = std::min(ny - 1, static_cast<int>(footprint.max().y() / res) + 1);
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector2d p((i + 0.5) * res, (j + 0.5) * res);
+        bool inside = true;
+        for (int k = 0; k < 4 && inside; ++k) {
+          const Eigen::Vector2d e = q[(k + 1) % 4] - q[k], w = p - q[k];
+          inside = e.x() * w.y() - e.y() * w.x() >= 0.0;
+        }
+        if (inside) occ[j * nx + i] = 1;
+      }
+    }
+  }
+  const int r = 6;  // 0.3 m
+  std::vector<std::uint8_t> blocked(occ.size(), 0);
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      if (!occ[j * nx + i]) continue;
+      for (int dj = -r; dj <= r; ++dj) {
+        for (int di = -r; di <= r; ++di) {
+          const int a = i + di, c = j + dj;
+          if (di * di + dj * dj <= r * r && a >= 0 && a < nx && c >= 0 && c < ny) {
+            blocked[c * nx + a] = 1;
+          }
+        }
+      }
+    }
+  }
+  const int si = static_cast<int>(world.start.x_m / res), sj = static_cast<int>(world.start.y_m / res);
+  ASSERT_FALSE(blocked[sj * nx + si]) << "the start is blocked";
+  std::vector<std::uint8_t> seen(occ.size(), 0);
+  std::deque<int> queue{sj * nx + si};
+  seen[sj * nx + si] = 1;
+  while (!queue.empty()) {
+    const int cell = queue.front();
+    queue.pop_front();
+    const int i = cell % nx, j = cell / nx;
+    const int next[4][2] = {{i + 1, j}, {i - 1, j}, {i, j + 1}, {i, j - 1}};
+    for (const auto& n : next) {
+      if (n[0] < 0 || n[0] >= nx || n[1] < 0 || n[1] >= ny) continue;
+      const int id = n[1] * nx + n[0];
+      if (!blocked[id] && !seen[id]) {
+        seen[id] = 1;
+        queue.push_back(id);
+      }
+    }
+  }
+  int free_cells = 0, unreachable = 0;
+  for (std::size_t id = 0; id < occ.size(); ++id) {
+    if (blocked[id]) continue;
+    ++free_cells;
+    if (!seen[id]) {
+      ++unreachable;
+      if (unreachable <= 5) {
+        ADD_FAILURE() << "unreachable free cell at (" << (id % nx + 0.5) * res << ", "
+                      << (id / nx + 0.5) * res << ")";
+      }
+    }
+  }
+  EXPECT_EQ(unreachable, 0) << "of " << free_cells << " free cells";
+  EXPECT_GT(free_cells, 400 * 100);  // most of the 540 m2 is drivable
+}
+
+void ExpectYamlError(const std::string& name, const std::string& yaml,
+                     const std::string& needle1, const std::string& needle2) {
+  const std::string path = TempPath(name);
+  WriteFile(path, yaml);
+  const std::string error = ErrorOf([&] { LoadYamlWorld(path); });
+  ASSERT_FALSE(error.empty()) << name << " loaded";
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, needle1);
+  EXPECT_CONTAINS(error, needle2);
+}
+
+TEST(WorldTest, YamlErrorsNameTheFileAndTheKeyPath) {
+  const std::string base = "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n";
+  ExpectYamlError("unknown.yaml",
+                  base + "furniture:\n  - {type: box, center: [1, 1], size: [1, 1, 1]}\n"
+                         "  - {type: box, center: [1, 1], sise: [1, 1, 1]}\n",
+                  "furniture[1].sise: unknown key", "line 5");
+  ExpectYamlError("unknown_top.yaml", base + "wall_hieght_m: 2\n", "wall_hieght_m: unknown key",
+                  "line 3");
+  ExpectYamlError("negative.yaml", "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]], thickness_m: -1}]\n",
+                  "walls[0].thickness_m", "must be > 0");
+  ExpectYamlError("type.yaml", base + "wall_height_m: tall\n", "wall_height_m", "expected a number");
+  ExpectYamlError("missing.yaml", "walls: [{points: [[0, 0], [4, 0]]}]\n", "start",
+                  "missing required key");
+  ExpectYamlError("short.yaml", base + "doors: [{center: [2]}]\n", "doors[0].center",
+                  "list of 2 numbers");
+  ExpectYamlError("point.yaml", "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, x]]}]\n",
+                  "walls[0].points[1][1]", "expected a number");
+  ExpectYamlError("kind.yaml", base + "furniture: [{type: sofa, center: [1, 1]}]\n",
+                  "furniture[0].type", "sofa");
+  ExpectYamlError("chair.yaml", base + "furniture: [{type: chair, center: [1, 1], seat_height_m: 0.5, back_height_m: 0.4}]\n",
+                  "furniture[0].back_height_m", "seat_height_m");
+  ExpectYamlError("door.yaml", base + "doors: [{center: [2, 1]}]\n", "doors[0].center",
+                  "not on any wall");
+  ExpectYamlError("closed.yaml", "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]], closed: true}]\n",
+                  "walls[0].points", "at least 3 points");
+  ExpectYamlError("bool.yaml", base + "floor: maybe\n", "floor", "true or false");
+  ExpectYamlError("syntax.yaml", base + "doors: [{center: [2, 0]\n", "YAML syntax error", "line");
+  ExpectYamlError("nowalls.yaml", "start: [1, 1, 0]\nwalls: []\n", "walls", "at least one wall");
+  const std::string missing = TempPath("does_not_exist.yaml");
+  EXPECT_CONTAINS(ErrorOf([&] { LoadYamlWorld(missing); }), missing);
+}
+
+TEST(WorldTest, LoadAnyRejectsAnUnknownFormat) {
+  const std::string path = TempPath("world.xyz");
+  WriteFile(path, "1 2 3\n");
+  const std::string error = ErrorOf([&] { World::LoadAny(path); });
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, ".xyz");
+}
+
+// ---- PNG floor plans -------------------------------------------------------------------
+
+// A 100 x 60 pixel room: a 2 pixel black border, white inside, optionally a 10 x 10
+// black blob at rows 20-29, columns 60-69.
+std::string WriteRoomPng(const std::string& name, bool blob) {
+  const int w = 100, h = 60;
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(w * h), 255);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      if (r < 2 || r >= h - 2 || c < 2 || c >= w - 2) px[r * w + c] = 0;
+      if (blob && r >= 20 && r < 30 && c >= 60 && c < 70) px[r * w + c] = 0;
+    }
+  }
+  const std::string path = TempPath(name);
+  WriteFile(path, EncodePng(w, h, px));
+  return path;
+}
+
+TEST(WorldTest, PngFloorPlanLoadsWithTheRightBounds) {
+  const std::string path = WriteRoomPng("plan.png", false);
+  const World world = World::LoadAny(path);  // default options: floor and ceiling
+  EXPECT_EQ(world.name, "roomex_world_test_plan");
+  ExpectBox(world.mesh.Bounds(), {0.0, 0.0, -0.1}, {5.0, 3.0, 2.7});
+  EXPECT_NEAR(world.start.x_m, 2.5, 0.051);
+  EXPECT_NEAR(world.start.y_m, 1.5, 0.051);
+
+  FloorPlanOptions options;
+  options.floor_and_ceiling = false;
+  const World bare = LoadFloorPlanPng(path, options);
+  // Top rows, bottom rows, and the two side runs merged over rows 2-57: 4 boxes.
+  EXPECT_EQ(bare.mesh.triangles.size(), 4u * 12u);
+  ExpectBox(bare.mesh.Bounds(), {0.0, 0.0, 0.0}, {5.0, 3.0, 2.6});
+  // The inner face of the east wall is at x = 98 px = 4.9 m.
+  EXPECT_NEAR(CastM(bare.mesh, {2.5, 1.5, 1.0}, Eigen::Vector3d::UnitX(), 10.0), 2.4, 1e-5);
+  // North: rows 0-1 are the top, so the inner face is at y = 58 px = 2.9 m.
+  EXPECT_NEAR(CastM(bare.mesh, {2.5, 1.5, 1.0}, Eigen::Vector3d::UnitY(), 10.0), 1.4, 1e-5);
+}
+
+TEST(WorldTest, PngSmallBlobsBecomeFurniture) {
+  const std::string path = WriteRoomPng("blob.png", true);
+  FloorPlanOptions options;
+  options.floor_and_ceiling = false;
+  const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
+  // The blob covers x 3.0-3.5 m, y (60-30)*0.05 = 1.5 to 2.0 m.
+  const World walls = LoadFloorPlanPng(path, options);
+  EXPECT_NEAR(CastM(walls.mesh, {3.25, 1.75, 5.0}, down, 10.0), 5.0 - 2.6, 1e-5);
+  options.furniture_blobs = true;
+  const World furnished = LoadFloorPlanPng(path, options);
+  EXPECT_NEAR(CastM(furnished.mesh, {3.25, 1.75, 5.0}, down, 10.0), 5.0 - 0.75, 1e-5);
+  EXPECT_NEAR(CastM(furnished.mesh, {0.05, 1.75, 5.0}, down, 10.0), 5.0 - 2.6, 1e-5);
+  EXPECT_EQ(furnished.mesh.triangles.size(), 5u * 12u);
+}
+
+TEST(WorldTest, UnreadablePngIsAnErrorNamingTheFile) {
+  const std::string path = TempPath("garbage.png");
+  WriteFile(path, "this is not an image");
+  EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(path); }), path);
+  const std::string missing = TempPath("missing.png");
+  EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(missing); }), missing);
+}
+
+// ---- meshes ----------------------------------------------------------------------------
+
+TriangleMesh TestBox() {  // x 1-3, y 2-6, z 4-10
+  TriangleMesh mesh;
+  mesh.AddBox({2.0, 4.0, 7.0}, {2.0, 4.0, 6.0}, 0.0);
+  return mesh;
+}
+
+TEST(WorldTest, BinaryStlLoadsAndIsShiftedToTheFloor) {
+  const std::string path = TempPath("box.stl");
+  WriteFile(path, EncodeBinaryStl(TestBox(), "binary"));
+  const World world = World::LoadAny(path);
+  EXPECT_EQ(world.name, "roomex_world_test_box");
+  EXPECT_EQ(world.mesh.triangles.size(), 12u);
+  ExpectBox(world.mesh.Bounds(), {1.0, 2.0, 0.0}, {3.0, 6.0, 6.0});
+  EXPECT_DOUBLE_EQ(world.start.x_m, 2.0);
+  EXPECT_DOUBLE_EQ(world.start.y_m, 4.0);
+  EXPECT_DOUBLE_EQ(world.wall_height_m, 6.0);
+}
+
+TEST(WorldTest, BinaryStlWhoseHeaderSaysSolidIsStillBinary) {
+  const std::string path = TempPath("solid_binary.stl");
+  WriteFile(path, EncodeBinaryStl(TestBox(), "solid exported by a CAD tool"));
+  const World world = LoadMesh(path, MeshOptions{});
+  EXPECT_EQ(world.mesh.triangles.size(), 12u);
+  ExpectBox(world.mesh.Bounds(), {1.0, 2.0, 0.0}, {3.0, 6.0, 6.0});
+}
+
+TEST(WorldTest, AsciiStlLoads) {
+  const std::string path = TempPath("ascii.stl");
+  WriteFile(path, EncodeAsciiStl(TestBox()));
+  const World world = LoadMesh(path, MeshOptions{});
+  EXPECT_EQ(world.mesh.triangles.size(), 12u);
+  ExpectBox(world.mesh.Bounds(), {1.0, 2.0, 0.0}, {3.0, 6.0, 6.0});
+}
+
+TEST(WorldTest, TruncatedOrBrokenStlIsAnErrorNamingTheFile) {
+  const std::string path = TempPath("truncated.stl");
+  std::string bytes = EncodeBinaryStl(TestBox(), "binary");
+  bytes.resize(bytes.size() - 10);
+  WriteFile(path, bytes);
+  std::string error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, "triangle 11");
+
+  const std::string tiny = TempPath("tiny.stl");
+  WriteFile(tiny, "abc");
+  EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(tiny, MeshOptions{}); }), tiny);
+
+  const std::string ascii = TempPath("cut_ascii.stl");
+  std::string text = EncodeAsciiStl(TestBox());
+  text.resize(text.size() / 2);
+  WriteFile(ascii, text);
+  EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(ascii, MeshOptions{}); }), ascii);
+
+  const std::string nan = TempPath("nan.stl");
+  WriteFile(nan, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\n"
+                 "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n");
+  error = ErrorOf([&] { LoadMesh(nan, MeshOptions{}); });
+  EXPECT_CONTAINS(error, nan);
+  EXPECT_CONTAINS(error, "line 5");
+}
+
+// A unit cube from 0 to 1 in x, 0 to 3 in y, 0 to 1 in z, written with quads, negative
+// indices and v/vt/vn forms.
+const char* kCubeObj =
+    "# cube\no cube\n"
+    "v 0 0 0\nv 1 0 0\nv 1 3 0\nv 0 3 0\nv 0 0 1\nv 1 0 1\nv 1 3 1\nv 0 3 1\n"
+    "vt 0 0\nvn 0 0 1\n"
+    "f 1 4 3 2\n"
+    "f 5/1 6/1 7/1 8/1\n"
+    "f 1/1/1 2/1/1 6/1/1 5/1/1\n"
+    "f 2//1 3//1 7//1 6//1\n"
+    "f -5 -1 -2 -6\n"     // 3 4 8 7
+    "f -8 -4 -1 -5\n";    // 1 5 8 4
+
+TEST(WorldTest, ObjLoadsWithFanTriangulationAndNegativeIndices) {
+  const std::string path = TempPath("cube.obj");
+  WriteFile(path, kCubeObj);
+  const World world = World::LoadAny(path);
+  EXPECT_EQ(world.mesh.triangles.size(), 12u);
+  ExpectBox(world.mesh.Bounds(), {0.0, 0.0, 0.0}, {1.0, 3.0, 1.0});
+  EXPECT_DOUBLE_EQ(world.wall_height_m, 1.0);
+}
+
+TEST(WorldTest, YUpMeshesBecomeZUpAndAreScaled) {
+  const std::string path = TempPath("cube_y_up.obj");
+  WriteFile(path, kCubeObj);
+  MeshOptions options;
+  options.up = MeshOptions::UpAxis::kY;
+  options.scale = 2.0;
+  const World world = LoadMesh(path, options);
+  // (x, y, z) -> (x, -z, y), times 2: x 0-2, y -2-0, z 0-6.
+  ExpectBox(world.mesh.Bounds(), {0.0, -2.0, 0.0}, {2.0, 0.0, 6.0});
+  EXPECT_DOUBLE_EQ(world.wall_height_m, 6.0);
+  EXPECT_DOUBLE_EQ(world.start.x_m, 1.0);
+  EXPECT_DOUBLE_EQ(world.start.y_m, -1.0);
+}
+
+TEST(WorldTest, BadObjIsAnErrorNamingTheFileAndTheLine) {
+  const std::string path = TempPath("bad.obj");
+  WriteFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n");
+  std::string error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, "line 5");
+  WriteFile(path, "v 0 0 0\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n");
+  error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
+  EXPECT_CONTAINS(error, "line 2");
+  WriteFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n");
+  EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "out of range");
+  WriteFile(path, "v 0 0 0\nv 1 0 0\n");
+  EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "no triangles");
+}
+
+}  // namespace
+}  // namespace roomex::sim

@@ -1,0 +1,73 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stages/grid.h"
+#include "stages/plan.h"
+
+namespace roomex {
+namespace {
+
+// A 10 x 6 m explored area with a wall at x = 5 from y = 0 to y = wall_top.
+OccupancyGrid WalledGrid(double wall_top, double radius = 0.3) {
+  GridOptions o;
+  o.robot_radius_m = radius;
+  OccupancyGrid g(o);
+  g.MarkExplored({{{0, 0}, {10, 0}, {10, 6}, {0, 6}}});
+  std::vector<Vec2> wall;
+  for (double y = 0; y <= wall_top; y += 0.02) wall.push_back({5.0, y});
+  g.MarkOccupied(wall);
+  g.UpdateTraversable();
+  return g;
+}
+
+TEST(GridTest, InflatesObstaclesByTheRobotRadius) {
+  const OccupancyGrid g = WalledGrid(3.0, 0.3);
+  EXPECT_FALSE(g.Traversable(g.ToCell({5.0, 1.0})));
+  EXPECT_FALSE(g.Traversable(g.ToCell({5.25, 1.0})));
+  EXPECT_TRUE(g.Traversable(g.ToCell({5.45, 1.0})));
+  EXPECT_NEAR(g.DistanceToObstacleM(g.ToCell({6.0, 1.0})), 1.0, 0.06);
+  EXPECT_FALSE(g.Traversable(g.ToCell({11.0, 1.0}))) << "outside the explored area";
+}
+
+TEST(GridTest, GrowingKeepsWhatWasMarked) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkOccupied({{1.0, 1.0}});
+  const std::size_t before = g.CountFlag(OccupancyGrid::kOccupied);
+  g.MarkOccupied({{-20.0, 15.0}});
+  EXPECT_TRUE(g.Occupied(g.ToCell({1.0, 1.0})));
+  EXPECT_TRUE(g.Occupied(g.ToCell({-20.0, 15.0})));
+  EXPECT_EQ(g.CountFlag(OccupancyGrid::kOccupied), before + 1);
+}
+
+TEST(GridTest, MarksTheInsideOfAPolygonExplored) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {2, 0}, {2, 1}, {0, 1}}});
+  EXPECT_EQ(g.CountFlag(OccupancyGrid::kExplored), 40u * 20u);
+}
+
+TEST(PlanTest, GoesAroundAWall) {
+  const OccupancyGrid g = WalledGrid(4.0);
+  const PlanResult r = PlanPath(g, {2, 1}, {8, 1});
+  ASSERT_EQ(r.status, PlanStatus::kOk);
+  // Around the wall's end (5, 4) with 0.3 m clearance: at least the two straight legs.
+  const double lower = (Vec2(5, 4.3) - Vec2(2, 1)).norm() + (Vec2(8, 1) - Vec2(5, 4.3)).norm();
+  EXPECT_GT(r.length_m, lower - 0.05);
+  EXPECT_LT(r.length_m, lower * 1.1);
+  for (const Vec2& p : r.path_world) EXPECT_TRUE(g.Traversable(g.ToCell(p)) || p == Vec2(2, 1));
+  const DistanceField df(g, {2, 1});
+  EXPECT_NEAR(df.DistanceM({8, 1}), r.length_m, 0.1 * r.length_m);
+}
+
+TEST(PlanTest, ReportsAClosedWallAndBlockedGoals) {
+  const OccupancyGrid g = WalledGrid(6.0);
+  EXPECT_EQ(PlanPath(g, {2, 1}, {8, 1}).status, PlanStatus::kNoPath);
+  EXPECT_EQ(PlanPath(g, {2, 1}, {5.0, 1}).status, PlanStatus::kGoalBlocked);
+  EXPECT_EQ(PlanPath(g, {5.0, 1}, {8, 1}).status, PlanStatus::kStartBlocked);
+  const DistanceField df(g, {2, 1});
+  EXPECT_TRUE(std::isinf(df.DistanceM({8, 1})));
+  EXPECT_NEAR(df.DistanceM({2, 4}), 3.0, 0.1);
+}
+
+}  // namespace
+}  // namespace roomex

@@ -67,10 +67,19 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
     if (kind == EdgeKind::kReal)
       os << "<line x1=\"" << c.X(s.a.x()) << "\" y1=\"" << c.Y(s.a.y()) << "\" x2=\"" << c.X(s.b.x())
          << "\" y2=\"" << c.Y(s.b.y()) << "\" stroke=\"#1c2f5e\"/>\n";
-  for (const auto& e : f.jump_edges)
+  // Closed jump edges (nothing unknown behind them) are drawn thin and dashed.
+  std::vector<char> closed(f.jump_edges.size(), 0);
+  for (const Candidate& cd : f.candidates)
+    if (cd.status == Candidate::Status::kClosed && cd.jump_edge >= 0 &&
+        cd.jump_edge < static_cast<int>(closed.size()))
+      closed[cd.jump_edge] = 1;
+  for (std::size_t i = 0; i < f.jump_edges.size(); ++i) {
+    const JumpEdge& e = f.jump_edges[i];
     os << "<line x1=\"" << c.X(e.seg.a.x()) << "\" y1=\"" << c.Y(e.seg.a.y()) << "\" x2=\""
-       << c.X(e.seg.b.x()) << "\" y2=\"" << c.Y(e.seg.b.y())
-       << "\" stroke=\"#e01010\" stroke-width=\"3\"/>\n";
+       << c.X(e.seg.b.x()) << "\" y2=\"" << c.Y(e.seg.b.y()) << "\" stroke=\"#e01010\" "
+       << (closed[i] ? "stroke-width=\"1.5\" stroke-dasharray=\"4 3\"" : "stroke-width=\"3\"")
+       << "/>\n";
+  }
   os << "</g>\n";
   if (f.robot_path.size() >= 2) {
     os << "<polyline fill=\"none\" stroke=\"#2a9d3a\" stroke-width=\"2\" points=\"";
@@ -99,8 +108,8 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
   os << "<text x=\"10\" y=\"24\" font-size=\"18\" font-family=\"sans-serif\">" << f.title
      << "</text>\n";
   os << "<text x=\"10\" y=\"46\" font-size=\"13\" font-family=\"sans-serif\" fill=\"#444\">"
-        "blue: exploration polygon, red: jump edges, *: candidates, red circle: goal, green: "
-        "path and scans</text>\n";
+        "blue: exploration polygon, red: jump edges (dashed: closed), *: candidates (grey: "
+        "spent), red circle: goal, green: path and scans</text>\n";
   os << "</svg>\n";
   WriteFileAtomic(path, os.str());
 }

@@ -1,0 +1,130 @@
+#include "stages/rooms.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+namespace roomex {
+namespace {
+
+Segment2 S(double ax, double ay, double bx, double by) { return {{ax, ay}, {bx, by}}; }
+
+// The four wall faces of [x0,x1]x[y0,y1] as a scanner sees them: each a little short of
+// the corners. `door_lo/hi` cut a gap into the right-hand wall (x = x1).
+std::vector<Segment2> RoomLines(double x0, double y0, double x1, double y1, double door_lo = -1,
+                                double door_hi = -1) {
+  const double g = 0.05;
+  std::vector<Segment2> v = {S(x0 + g, y0, x1 - g, y0), S(x1 - g, y1, x0 + g, y1),
+                             S(x0, y1 - g, x0, y0 + g)};
+  if (door_lo < 0) {
+    v.push_back(S(x1, y0 + g, x1, y1 - g));
+  } else {
+    v.push_back(S(x1, y0 + g, x1, door_lo));
+    v.push_back(S(x1, door_hi, x1, y1 - g));
+  }
+  return v;
+}
+
+std::vector<Segment2> Concat(std::vector<Segment2> a, const std::vector<Segment2>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+TEST(RoomsTest, RectangleRoomIsOneRoomWithItsArea) {
+  const auto rooms = RoomDetector(RoomsOptions{}).DetectAll(RoomLines(0, 0, 6, 4));
+  ASSERT_EQ(rooms.size(), 1u);
+  EXPECT_NEAR(rooms[0].area_m2, 24.0, 0.1);
+  EXPECT_NEAR(rooms[0].bbox.min().x(), 0.0, 1e-9);
+  EXPECT_NEAR(rooms[0].bbox.max().y(), 4.0, 1e-9);
+  EXPECT_NEAR(rooms[0].cuboid.max().z(), 2.6, 1e-9);
+  EXPECT_EQ(rooms[0].lines.size(), 4u);
+}
+
+TEST(RoomsTest, DoorNarrowerThanLambdaSeparatesTwoRooms) {
+  // Room A [0,5]x[0,4], wall 0.12 m thick, room B [5.12,9]x[0,4]; a 0.9 m door.
+  std::vector<Segment2> A = RoomLines(0, 0, 5, 4, 1.5, 2.4);
+  // Room B's left wall is at x = 5.12 with the same door.
+  std::vector<Segment2> B = {S(5.17, 0, 8.95, 0), S(9, 0.05, 9, 3.95), S(8.95, 4, 5.17, 4),
+                             S(5.12, 3.95, 5.12, 2.4), S(5.12, 1.5, 5.12, 0.05)};
+  const auto rooms = RoomDetector(RoomsOptions{}).DetectAll(Concat(A, B));
+  ASSERT_EQ(rooms.size(), 2u);
+  std::vector<double> areas = {rooms[0].area_m2, rooms[1].area_m2};
+  std::sort(areas.begin(), areas.end());
+  EXPECT_NEAR(areas[0], 3.88 * 4, 0.15);
+  EXPECT_NEAR(areas[1], 20.0, 0.15);
+  EXPECT_LT(IntersectionAreaM2(rooms[0].polygon, rooms[1].polygon), 0.01);
+}
+
+TEST(RoomsTest, DoorWiderThanLambdaDoesNotCloseTheRoom) {
+  const auto alone = RoomDetector(RoomsOptions{}).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7));
+  EXPECT_TRUE(alone.empty()) << "a 1.5 m gap is wider than the 1.0 m doorway length";
+  RoomsOptions wide;
+  wide.doorway_m = 1.6;
+  EXPECT_EQ(RoomDetector(wide).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7)).size(), 1u);
+}
+
+TEST(RoomsTest, SmallLoopIsRejectedByMinimumArea) {
+  EXPECT_TRUE(RoomDetector(RoomsOptions{}).DetectAll(RoomLines(0, 0, 1.5, 1.5)).empty());
+  RoomsOptions o;
+  o.min_area_m2 = 2.0;
+  EXPECT_EQ(RoomDetector(o).DetectAll(RoomLines(0, 0, 1.5, 1.5)).size(), 1u);
+}
+
+TEST(RoomsTest, OrderOfTheLinesDoesNotChangeTheRooms) {
+  std::vector<Segment2> A = RoomLines(0, 0, 5, 4, 1.5, 2.4);
+  const std::vector<Segment2> B = {S(5.17, 0, 8.95, 0), S(9, 0.05, 9, 3.95), S(8.95, 4, 5.17, 4),
+                                   S(5.12, 3.95, 5.12, 2.4), S(5.12, 1.5, 5.12, 0.05)};
+  A = Concat(A, B);
+  const auto reference = RoomDetector(RoomsOptions{}).DetectAll(A);
+  ASSERT_EQ(reference.size(), 2u);
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<Segment2> shuffled = A;
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    for (Segment2& s : shuffled)
+      if (rng() % 2) std::swap(s.a, s.b);
+    const auto rooms = RoomDetector(RoomsOptions{}).DetectAll(shuffled);
+    ASSERT_EQ(rooms.size(), reference.size());
+    for (std::size_t i = 0; i < rooms.size(); ++i) {
+      EXPECT_NEAR(rooms[i].area_m2, reference[i].area_m2, 1e-9);
+      EXPECT_NEAR(IntersectionAreaM2(rooms[i].polygon, reference[i].polygon), rooms[i].area_m2, 1e-6);
+    }
+  }
+}
+
+TEST(RoomsTest, LShapedRoomIsOneRoom) {
+  // An L: [0,8]x[0,3] plus [5,8]x[3,7]: area 24 + 12.
+  const std::vector<Segment2> A = {S(0.05, 0, 7.95, 0), S(8, 0.05, 8, 6.95), S(7.95, 7, 5.05, 7),
+                                   S(5, 6.95, 5, 3.05), S(4.95, 3, 0.05, 3), S(0, 2.95, 0, 0.05)};
+  const auto rooms = RoomDetector(RoomsOptions{}).DetectAll(A);
+  ASSERT_EQ(rooms.size(), 1u);
+  EXPECT_NEAR(rooms[0].area_m2, 36.0, 0.1);
+  EXPECT_EQ(rooms[0].lines.size(), 6u);
+}
+
+TEST(RoomsTest, CorridorOpenAtBothEndsIsNotARoom) {
+  const std::vector<Segment2> A = {S(0, 0, 10, 0), S(10, 2, 0, 2)};
+  EXPECT_TRUE(RoomDetector(RoomsOptions{}).DetectAll(A).empty());
+  // With short end walls leaving 1.5 m gaps it is still open.
+  const std::vector<Segment2> B = {S(0, 0, 10, 0), S(10, 2, 0, 2), S(0, 2, 0, 1.75), S(10, 0, 10, 0.25)};
+  EXPECT_TRUE(RoomDetector(RoomsOptions{}).DetectAll(B).empty());
+}
+
+TEST(RoomsTest, KnownRoomIsNotDetectedAgain) {
+  const auto lines = RoomLines(0, 0, 6, 4);
+  RoomDetector det{RoomsOptions{}};
+  Room first;
+  ASSERT_TRUE(det.Detect(lines, {}, &first));
+  Room again;
+  EXPECT_FALSE(det.Detect(lines, {first}, &again));
+}
+
+TEST(RoomsTest, RejectsBadOptions) {
+  RoomsOptions o;
+  o.doorway_m = 0;
+  EXPECT_THROW(RoomDetector{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace roomex

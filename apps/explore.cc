@@ -11,6 +11,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "apps/bench_rooms.h"
 #include "io/config.h"
 #include "io/svg.h"
 #include "sim/ground_truth.h"
@@ -76,17 +77,17 @@ double TotalMs(const StageTimes& t) {
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::World world = sim::World::LoadAny(Resolve(args.world_path));
+  const sim::World world = sim::World::LoadAny(Resolve(args.world_path), args.floor_plan);
   PipelineOptions options;
   const std::string config = Resolve(args.config_path);
   if (!config.empty()) options = io::LoadPipelineConfig(config);
   if (args.mode) options.explore.mode = *args.mode;
   if (args.max_scans) options.explore.max_scans = *args.max_scans;
   options.Validate();
-  if (options.explore.mode != ExploreMode::k2d)
-    throw std::runtime_error(std::string("--mode ") + ToString(options.explore.mode) +
-                             " is not built yet: room detection and the 3D stage come in "
-                             "later releases; use --mode 2d");
+  if (options.explore.mode == ExploreMode::kGlobal3d)
+    throw std::runtime_error(
+        "--mode global3d is not built yet: the 3D stage comes in a later release; use "
+        "--mode rooms or --mode 2d");
 
   ExploreOutcome out;
   out.run_dir = args.out_dir;
@@ -136,6 +137,21 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     }
     const bool done = d.kind == Decision::Kind::kExplorationDone;
     folder.AppendDecision(d, pose, done ? "done" : "arrived");
+    const bool rooms_mode = options.explore.mode == ExploreMode::kRooms;
+    if (rooms_mode && (!d.new_rooms.empty() || done || i == 0)) {
+      // figures/rooms.svg: the rooms found so far over the explored map (paper Fig. 4).
+      io::ExplorationFigure fig;
+      char title[160];
+      std::snprintf(title, sizeof(title), "%s - rooms after scan %d: %zu", world.name.c_str(), i + 1,
+                    explorer.rooms().size());
+      fig.title = title;
+      fig.context_boxes = context;
+      fig.explored = explorer.exploration_polygon().Regions();
+      fig.boundary = explorer.exploration_polygon().BoundaryEdges();
+      fig.rooms = explorer.rooms();
+      fig.scan_positions = scan_positions;
+      io::WriteExplorationSvg(folder.FigurePath("rooms.svg"), fig);
+    }
     if (args.figure_per_scan || done) {
       io::ExplorationFigure fig;
       char title[160];
@@ -150,6 +166,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
       fig.chosen = d.nbv2d.best;
       fig.robot_path = robot.trajectory();
       fig.scan_positions = scan_positions;
+      fig.rooms = explorer.rooms();
       char name[32];
       std::snprintf(name, sizeof(name), "scan_%03d.svg", i + 1);
       if (args.figure_per_scan) io::WriteExplorationSvg(folder.FigurePath(name), fig);
@@ -169,6 +186,9 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
       else
         progress << "goal (" << d.goal.x_m << ", " << d.goal.y_m << ") " << move.length_m << " m";
       if (unreachable_now) progress << "  (" << unreachable_now << " goals unreachable)";
+      for (const Room& r : d.new_rooms)
+        progress << "  [room " << r.id << " detected: " << std::setprecision(1) << r.area_m2
+                 << " m^2]";
       progress << "  " << std::setprecision(0) << TotalMs(d.times_ms) << " ms\n" << std::flush;
     }
     if (done) {
@@ -178,6 +198,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     }
   }
   report.path_length_m = robot.path_length_m();
+  report.rooms = explorer.rooms();
   report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   folder.WriteReport(report);
@@ -201,12 +222,14 @@ const char* kUsage =
     "            [--world PATH]   YAML world, floor-plan PNG, STL or OBJ\n"
     "                             (default data/worlds/office.yaml)\n"
     "            [--config PATH]  pipeline config (default configs/default.yaml)\n"
-    "            [--mode 2d|rooms|global3d]  (default 2d)\n"
+    "            [--mode 2d|rooms|global3d]  (default 2d; rooms adds room detection)\n"
     "            [--out DIR]      run folder (default runs/<timestamp>, runs/latest links it)\n"
     "            [--max-scans N]  stop after N scans\n"
     "            [--seed N]       seed of the simulated range noise (default 1)\n"
     "            [--no-scan-figures]  only the final figure\n"
     "            [--quiet]        no progress lines\n"
+    "  bench rooms DIR --out FILE.json   score online room detection on floor plans\n"
+    "            (NAME.png with NAME_gt_segmentation.png; see --help of the command)\n"
     "  help      this text\n";
 
 bool ParseInt(const std::string& s, long lo, long hi, long* out) {
@@ -281,6 +304,7 @@ int Main(int argc, char** argv) {
   }
   try {
     if (cmd == "explore") return Explore(argc, argv);
+    if (cmd == "bench" && argc >= 3 && std::string(argv[2]) == "rooms") return BenchRooms(argc, argv);
   } catch (const std::invalid_argument& e) {
     std::cerr << "roomex " << cmd << ": " << e.what() << "\n\n" << kUsage;
     return 2;

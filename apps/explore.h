@@ -7,6 +7,7 @@
 
 #include "io/run_folder.h"
 #include "pipeline/explorer.h"
+#include "sim/world.h"
 
 namespace roomex::app {
 
@@ -20,6 +21,7 @@ struct ExploreArgs {
   unsigned seed = 1;                   // range noise
   bool figure_per_scan = true;         // figures/scan_NNN.svg
   bool quiet = false;                  // no progress lines
+  sim::FloorPlanOptions floor_plan;    // how a PNG world is extruded
 };
 
 struct ExploreOutcome {

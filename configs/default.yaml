@@ -38,8 +38,14 @@ sensor: scanner360
 
 # nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.
 #   candidate_distance_m, search_step_m, search_max_m, k1, k2, visited_radius_m,
-#   min_path_m
+#   min_path_m, closed_probe_m, min_open_fraction, fallback_radius_m
 # nbv2d:
+
+# rooms: room detection, Algorithm 1 of paper section 3 (lambda = doorway_m,
+#   A_min = min_area_m2).
+#   doorway_m, min_area_m2, wall_height_m, min_line_m, max_known_overlap, max_turn_deg,
+#   max_outside_m, join_m, split_m
+# rooms:
 
 # explore: the executive.
 #   mode (2d | rooms | global3d), max_scans

@@ -312,6 +312,21 @@ void ReadFields(StrictMapReader& r, Nbv2dOptions* o) {
   ROOMEX_CONFIG_FIELD(r, o, k2);
   ROOMEX_CONFIG_FIELD(r, o, visited_radius_m);
   ROOMEX_CONFIG_FIELD(r, o, min_path_m);
+  ROOMEX_CONFIG_FIELD(r, o, closed_probe_m);
+  ROOMEX_CONFIG_FIELD(r, o, min_open_fraction);
+  ROOMEX_CONFIG_FIELD(r, o, fallback_radius_m);
+}
+
+void ReadFields(StrictMapReader& r, RoomsOptions* o) {
+  ROOMEX_CONFIG_FIELD(r, o, doorway_m);
+  ROOMEX_CONFIG_FIELD(r, o, min_area_m2);
+  ROOMEX_CONFIG_FIELD(r, o, wall_height_m);
+  ROOMEX_CONFIG_FIELD(r, o, min_line_m);
+  ROOMEX_CONFIG_FIELD(r, o, max_known_overlap);
+  ROOMEX_CONFIG_FIELD(r, o, max_turn_deg);
+  ROOMEX_CONFIG_FIELD(r, o, max_outside_m);
+  ROOMEX_CONFIG_FIELD(r, o, join_m);
+  ROOMEX_CONFIG_FIELD(r, o, split_m);
 }
 
 void ReadFields(StrictMapReader& r, ExploreOptions* o) {
@@ -450,6 +465,7 @@ PipelineOptions ParsePipelineConfig(const std::string& yaml_text, const std::str
   ReadSection(top, "grid", &options.grid);
   ReadSection(top, "plan", &options.plan);
   ReadSection(top, "nbv2d", &options.nbv2d);
+  ReadSection(top, "rooms", &options.rooms);
   ReadSection(top, "explore", &options.explore);
   top.Finish();
 

@@ -143,6 +143,9 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
   j["chosen"] = d.nbv2d.best;
   if (d.kind == Decision::Kind::kGoal) j["goal"] = PoseJson(d.goal);
   else j["goal"] = nullptr;
+  json new_rooms = json::array();
+  for (const Room& room : d.new_rooms) new_rooms.push_back(room.id);
+  j["new_rooms"] = new_rooms;
   j["times_ms"] = d.times_ms;
   if (!d.note.empty()) j["note"] = d.note;
   decisions_ << j.dump() << "\n";
@@ -168,6 +171,19 @@ void RunFolder::WriteReport(const RunReport& r) const {
   for (const auto& [stage, s] : SummarizeTimes(r.times_per_scan))
     timing[stage] = {{"median", s.median_ms}, {"p95", s.p95_ms}, {"max", s.max_ms}, {"samples", s.samples}};
   j["timing_ms"] = timing;
+  json rooms = json::array();
+  for (const Room& room : r.rooms) {
+    json verts = json::array();
+    for (const Vec2& v : room.polygon) verts.push_back(XyJson(v));
+    rooms.push_back({{"id", room.id},
+                     {"vertices", verts},
+                     {"area_m2", room.area_m2},
+                     {"detected_at_scan", room.detected_at_scan},
+                     {"bbox_min", XyJson(room.bbox.min())},
+                     {"bbox_max", XyJson(room.bbox.max())},
+                     {"cuboid_height_m", room.cuboid.max().z()}});
+  }
+  j["rooms"] = rooms;
   WriteFileAtomic((fs::path(dir_) / "report.json").string(), j.dump(2) + "\n");
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pipeline/explorer.h"
+#include "stages/rooms.h"
 
 namespace roomex::io {
 
@@ -37,6 +38,7 @@ struct RunReport {
   int jump_edges_left = 0;            // jump edges longer than Δr when it ended
   double wall_time_s = 0.0;
   std::vector<StageTimes> times_per_scan;
+  std::vector<Room> rooms;            // detected rooms (rooms mode)
 };
 
 class RunFolder {

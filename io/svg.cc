@@ -1,5 +1,6 @@
 #include "io/svg.h"
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -62,7 +63,21 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
     for (const auto& h : r.holes) d += c.Path(h);
     os << "<path d=\"" << d << "\"/>\n";
   }
-  os << "</g>\n<g stroke-width=\"1.5\" stroke-linecap=\"round\">\n";
+  os << "</g>\n";
+  // Rooms like the paper's Fig. 4: a colour each (golden-angle hues), id at the centroid.
+  for (std::size_t i = 0; i < f.rooms.size(); ++i) {
+    const Room& r = f.rooms[i];
+    const int hue = static_cast<int>(std::fmod(r.id * 137.508, 360.0));
+    os << "<path d=\"" << c.Path(r.polygon) << "\" fill=\"hsl(" << hue
+       << ",70%,60%)\" fill-opacity=\"0.55\" stroke=\"hsl(" << hue << ",70%,35%)\" stroke-width=\"2\"/>\n";
+    Vec2 centroid = Vec2::Zero();
+    for (const Vec2& v : r.polygon) centroid += v;
+    centroid /= std::max<std::size_t>(1, r.polygon.size());
+    os << "<text x=\"" << c.X(centroid.x()) << "\" y=\"" << c.Y(centroid.y())
+       << "\" font-size=\"16\" text-anchor=\"middle\" font-family=\"sans-serif\">room " << r.id
+       << "</text>\n";
+  }
+  os << "<g stroke-width=\"1.5\" stroke-linecap=\"round\">\n";
   for (const auto& [s, kind] : f.boundary)
     if (kind == EdgeKind::kReal)
       os << "<line x1=\"" << c.X(s.a.x()) << "\" y1=\"" << c.Y(s.a.y()) << "\" x2=\"" << c.X(s.b.x())

@@ -8,6 +8,7 @@
 
 #include "stages/nbv2d.h"
 #include "stages/polygon.h"
+#include "stages/rooms.h"
 #include "stages/types.h"
 
 namespace roomex::io {
@@ -22,6 +23,7 @@ struct ExplorationFigure {
   int chosen = -1;
   std::vector<Vec2> robot_path;
   std::vector<Vec2> scan_positions;
+  std::vector<Room> rooms;          // each filled in its own colour, labelled by id
 };
 
 // Throws std::runtime_error naming the path if it cannot be written.

@@ -54,6 +54,7 @@ void PipelineOptions::Validate() const {
   grid.Validate();
   plan.Validate();
   nbv2d.Validate();
+  rooms.Validate();
   explore.Validate();
   if (nbv2d.candidate_distance_m <= sensor.min_range_m)
     throw std::invalid_argument(
@@ -66,7 +67,8 @@ Explorer::Explorer(const PipelineOptions& options)
       vectorize_(options.vectorize),
       ep_(options.polygon),
       grid_(options.grid),
-      nbv2d_(options.nbv2d, options.sensor.max_range_m) {
+      nbv2d_(options.nbv2d, options.sensor.max_range_m),
+      room_detector_(options.rooms) {
   options_.Validate();
 }
 
@@ -105,11 +107,28 @@ Decision Explorer::ProcessScan(const Scan& scan) {
   }
   times["polygon"] = watch.LapMs();
 
+  // Room detection (section 3) runs after every scan, before next-view planning: the
+  // high band's real edges join A, then Algorithm 1 looks for rooms not yet known.
+  std::vector<Room> found;
+  if (options_.explore.mode == ExploreMode::kRooms) {
+    for (const LineSegment& l : vectorize_.Run(slice.room_band).lines) walls_.Add(l.seg);
+    Room room;
+    while (room_detector_.Detect(walls_.lines(), rooms_, &room)) {
+      room.id = static_cast<int>(rooms_.size());
+      room.detected_at_scan = scan.id;
+      rooms_.push_back(room);
+      found.push_back(room);
+    }
+    times["rooms"] = watch.LapMs();
+  }
+
   grid_.MarkExplored({last_polygon_.vertices});
   grid_.MarkOccupied(slice.obstacles_world);
   grid_.UpdateTraversable();
   times["grid"] = watch.LapMs();
-  return Decide(scan.id, std::move(times), note);
+  Decision d = Decide(scan.id, std::move(times), note);
+  d.new_rooms = std::move(found);
+  return d;
 }
 
 Decision Explorer::GoalUnreachable(const Vec2& goal_world) {

@@ -12,6 +12,7 @@
 #include "stages/nbv2d.h"
 #include "stages/plan.h"
 #include "stages/polygon.h"
+#include "stages/rooms.h"
 #include "stages/sensor.h"
 #include "stages/slice.h"
 #include "stages/vectorize.h"
@@ -37,6 +38,7 @@ struct PipelineOptions {
   GridOptions grid;
   PlanOptions plan;
   Nbv2dOptions nbv2d;
+  RoomsOptions rooms;
   ExploreOptions explore;
   void Validate() const;  // throws std::invalid_argument naming the field
 };
@@ -54,6 +56,7 @@ struct Decision {
   std::vector<JumpEdge> jump_edges;   // of EP, longer than Δr
   int open_jump_edges = 0;            // of those, frontiers with unknown space behind
   double explored_area_m2 = 0.0;
+  std::vector<Room> new_rooms;        // rooms detected with this scan (rooms mode)
   std::string note;                   // why (e.g. a rejected polygon)
   StageTimes times_ms;
 };
@@ -74,6 +77,8 @@ class Explorer {
   const OccupancyGrid& grid() const { return grid_; }
   const ScanStore& scans() const { return store_; }
   const MeasurementPolygon& last_measurement_polygon() const { return last_polygon_; }
+  const std::vector<Room>& rooms() const { return rooms_; }
+  const WallMap& walls() const { return walls_; }
   const PipelineOptions& options() const { return options_; }
 
  private:
@@ -85,6 +90,9 @@ class Explorer {
   ExplorationPolygon ep_;
   OccupancyGrid grid_;
   Nbv2d nbv2d_;
+  RoomDetector room_detector_;
+  WallMap walls_;                   // A: real high-band edges of all scans
+  std::vector<Room> rooms_;         // detected so far, in order
   ScanStore store_;
   MeasurementPolygon last_polygon_;
   std::vector<Vec2> visited_;       // scan positions so far

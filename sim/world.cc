@@ -52,13 +52,14 @@ Eigen::AlignedBox3d TriangleMesh::Bounds() const {
   return box;
 }
 
-World World::LoadAny(const std::string& path) {
+World World::LoadAny(const std::string& path, const FloorPlanOptions& png,
+                     const MeshOptions& mesh) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
   if (ext == ".yaml" || ext == ".yml") return LoadYamlWorld(path);
-  if (ext == ".png") return LoadFloorPlanPng(path, FloorPlanOptions{});
-  if (ext == ".stl" || ext == ".obj") return LoadMesh(path, MeshOptions{});
+  if (ext == ".png") return LoadFloorPlanPng(path, png);
+  if (ext == ".stl" || ext == ".obj") return LoadMesh(path, mesh);
   throw std::runtime_error(path + ": unknown world format '" + ext +
                            "' (expected .yaml, .yml, .png, .stl or .obj)");
 }

@@ -20,17 +20,6 @@ struct TriangleMesh {
   Eigen::AlignedBox3d Bounds() const;
 };
 
-struct World {
-  std::string name;
-  TriangleMesh mesh;
-  Pose2 start;                  // where the robot starts
-  double wall_height_m = 2.6;   // walls and ceiling height
-  // Throws std::runtime_error naming `path` (and the line or key) on bad input.
-  static World LoadAny(const std::string& path);
-};
-
-// Loaders, one per format. Each throws std::runtime_error naming the file.
-World LoadYamlWorld(const std::string& path);
 struct FloorPlanOptions {
   double resolution_m = 0.05;     // metres per pixel
   double wall_height_m = 2.6;     // walls are extruded to this
@@ -40,12 +29,33 @@ struct FloorPlanOptions {
   double furniture_height_m = 0.75;    // furniture is extruded to this
   bool floor_and_ceiling = true;  // add floor and ceiling planes
 };
-World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options);
 struct MeshOptions {
   enum class UpAxis { kZ, kY };
   UpAxis up = UpAxis::kZ;         // which mesh axis points up
   double scale = 1.0;             // multiply coordinates (e.g. 0.001 for millimetres)
 };
+// A room of the true world (ground truth for scoring room detection), if the world
+// file names its rooms.
+struct TrueRoom {
+  std::string name;
+  Ring2 polygon;  // counter-clockwise, world x-y
+};
+
+struct World {
+  std::string name;
+  TriangleMesh mesh;
+  Pose2 start;                  // where the robot starts
+  double wall_height_m = 2.6;   // walls and ceiling height
+  std::vector<TrueRoom> rooms;  // empty unless the world file lists them
+  // Dispatches on the extension (.yaml/.yml, .png, .stl/.obj). Throws
+  // std::runtime_error naming `path` (and the line or key) on bad input.
+  static World LoadAny(const std::string& path, const FloorPlanOptions& png = {},
+                       const MeshOptions& mesh = {});
+};
+
+// Loaders, one per format. Each throws std::runtime_error naming the file.
+World LoadYamlWorld(const std::string& path);
+World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options);
 World LoadMesh(const std::string& path, const MeshOptions& options);
 
 }  // namespace roomex::sim

@@ -28,6 +28,15 @@
 //        seat_height_m: 0.45, back_height_m: 0.9}    # faces +x of its yaw; back at -x
 //     - {type: wardrobe, center: [x, y], size: [w, d] or [w, d, h], yaw_deg: 0}
 //                                                    # h defaults to 2.0
+//   rooms:                       # optional; the true rooms (ground truth for scoring
+//                                #   room detection); they add nothing to the mesh
+//     - name: S1                 # required, non-empty, unique among the rooms
+//       polygon: [[x, y], ...]   # either: >= 3 vertices, simple, non-zero area; stored
+//                                #   counter-clockwise (a clockwise ring is reversed)
+//     - {name: corridor, box: [x0, y0, x1, y1]}  # or: an axis-aligned box, x1 > x0,
+//                                #   y1 > y0 (exactly one of polygon and box)
+//   A room's polygon is its area between the wall centrelines (so neighbouring rooms
+//   share edges and the rooms of a floor tile it); a corridor counts as a room.
 //
 // Geometry: every wall segment becomes a box along the segment, thickness wide, extended
 // by thickness/2 at both ends so that corners and T-junctions overlap. A door cuts a
@@ -44,6 +53,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -52,6 +62,7 @@
 #include <vector>
 
 #include "sim/world.h"
+#include "stages/polygon.h"
 
 namespace roomex::sim {
 namespace {
@@ -62,6 +73,7 @@ constexpr double kSlabMargin_m = 0.5;        // slabs extend this beyond the wal
 constexpr double kDoorTolerance_m = 0.01;    // door centre to centreline, beyond t/2
 constexpr double kChairPartThickness_m = 0.04;  // seat, backrest
 constexpr double kChairLegSize_m = 0.04;
+constexpr double kMinRoomArea_m2 = 1e-6;     // a smaller room polygon is degenerate
 
 double DegToRad(double deg) { return deg * kPi / 180.0; }
 
@@ -335,9 +347,42 @@ void ParseFurniture(const Parser& parser, const YAML::Node& item, const std::str
   }
 }
 
+// One entry of `rooms`: {name, polygon} or {name, box}.
+TrueRoom ParseRoom(const Parser& parser, const YAML::Node& item, const std::string& p) {
+  if (!item.IsMap()) parser.Fail(p, item, "expected a map");
+  parser.CheckMap(item, p, {"name", "polygon", "box"});
+  TrueRoom room;
+  room.name = parser.String(item, p, "name", std::nullopt);
+  if (room.name.empty()) parser.Fail(p + ".name", item["name"], "must not be empty");
+  const YAML::Node poly = item["polygon"];
+  const YAML::Node box = item["box"];
+  const bool has_poly = poly.IsDefined() && !poly.IsNull();
+  const bool has_box = box.IsDefined() && !box.IsNull();
+  if (has_poly && has_box) parser.Fail(p, item, "give either polygon or box, not both");
+  if (!has_poly && !has_box) parser.Fail(p, item, "needs a polygon or a box");
+  if (has_box) {
+    const std::vector<double> b = parser.Numbers(item, p, "box", 4, 4);
+    if (!(b[2] > b[0])) parser.Fail(p + ".box", box, "needs x1 > x0 in [x0, y0, x1, y1]");
+    if (!(b[3] > b[1])) parser.Fail(p + ".box", box, "needs y1 > y0 in [x0, y0, x1, y1]");
+    room.polygon = {{b[0], b[1]}, {b[2], b[1]}, {b[2], b[3]}, {b[0], b[3]}};
+    return room;
+  }
+  const std::string pp = p + ".polygon";
+  if (!poly.IsSequence()) parser.Fail(pp, poly, "expected a list of [x, y] vertices");
+  if (poly.size() < 3) parser.Fail(pp, poly, "needs at least 3 vertices");
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const std::vector<double> v = parser.Numbers(poly[k], Parser::Index(pp, k), 2, 2);
+    room.polygon.emplace_back(v[0], v[1]);
+  }
+  const RingCheck check = CheckRing(room.polygon, kMinRoomArea_m2);
+  if (!check.ok()) parser.Fail(pp, poly, check.message);
+  if (SignedArea(room.polygon) < 0.0) std::reverse(room.polygon.begin(), room.polygon.end());
+  return room;
+}
+
 World Parse(const Parser& parser, const YAML::Node& root, const std::string& path) {
   parser.CheckMap(root, "", {"name", "wall_height_m", "wall_thickness_m", "floor", "ceiling",
-                             "start", "walls", "doors", "furniture"});
+                             "start", "walls", "doors", "furniture", "rooms"});
   World world;
   world.name = parser.String(root, "", "name", std::filesystem::path(path).stem().string());
   world.wall_height_m = parser.Positive(root, "", "wall_height_m", 2.6);
@@ -423,6 +468,21 @@ World Parse(const Parser& parser, const YAML::Node& root, const std::string& pat
   const YAML::Node furniture = parser.List(root, "", "furniture", false);
   for (std::size_t i = 0; i < furniture.size(); ++i) {
     ParseFurniture(parser, furniture[i], Parser::Index("furniture", i), &world.mesh);
+  }
+
+  // Ground-truth rooms; names are unique.
+  const YAML::Node rooms = parser.List(root, "", "rooms", false);
+  std::map<std::string, std::size_t> room_index;
+  for (std::size_t i = 0; i < rooms.size(); ++i) {
+    const std::string p = Parser::Index("rooms", i);
+    TrueRoom room = ParseRoom(parser, rooms[i], p);
+    const auto [it, inserted] = room_index.emplace(room.name, i);
+    if (!inserted) {
+      parser.Fail(p + ".name", rooms[i]["name"],
+                  "duplicate room name '" + room.name + "' (also " +
+                      Parser::Index("rooms", it->second) + ")");
+    }
+    world.rooms.push_back(std::move(room));
   }
 
   const Eigen::Vector2d lo = extent.min().array() - kSlabMargin_m;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -14,6 +15,15 @@ bool Near(const Vec2& p, const std::vector<Vec2>& places, double r) {
   for (const Vec2& q : places)
     if ((p - q).norm() < r) return true;
   return false;
+}
+// Every cell on the way from `a` to `b` is explored and not occupied.
+bool SeesThrough(const OccupancyGrid& g, const Vec2& a, const Vec2& b) {
+  const int steps = static_cast<int>(std::ceil((b - a).norm() / (0.5 * g.resolution_m()))) + 1;
+  for (int i = 0; i <= steps; ++i) {
+    const CellIndex c = g.ToCell(a + (b - a) * (static_cast<double>(i) / steps));
+    if (!g.Explored(c) || g.Occupied(c)) return false;
+  }
+  return true;
 }
 }  // namespace
 
@@ -37,6 +47,7 @@ void Nbv2dOptions::Validate() const {
   Require(visited_radius_m >= 0.0, "visited_radius_m", "must be >= 0");
   Require(min_path_m > 0.0, "min_path_m", "must be > 0");
   Require(closed_probe_m > 0.0, "closed_probe_m", "must be > 0");
+  Require(fallback_radius_m >= 0.0, "fallback_radius_m", "must be >= 0");
   Require(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "min_open_fraction",
           "must be in [0, 1]");
 }
@@ -95,20 +106,45 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
       out.candidates.push_back(c);
       continue;
     }
-    // The spot l in front of the midpoint, or the nearest free one farther in or
-    // along the edge.
+    // The spot l in front of the midpoint, or the nearest traversable and reachable one
+    // farther in or along the edge; failing those, the reachable cell nearest to the
+    // first spot that is not spent and sees the edge's midpoint.
+    bool any_traversable = false;
     for (double dist = options_.candidate_distance_m;
          dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
-         c.status == Candidate::Status::kBlocked;
+         c.status != Candidate::Status::kOk;
          dist += options_.search_step_m) {
       for (double t : kAlong) {
         const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
-        if (grid.Traversable(grid.ToCell(p))) {
+        if (!grid.Traversable(grid.ToCell(p))) continue;
+        any_traversable = true;
+        if (!std::isfinite(distances.DistanceM(p))) continue;
+        c.position_world = p;
+        c.status = Candidate::Status::kOk;
+        break;
+      }
+    }
+    if (c.status != Candidate::Status::kOk) {
+      const Vec2 spot = c.position_world;
+      const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
+      const CellIndex s = grid.ToCell(spot);
+      double best = std::numeric_limits<double>::infinity();
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const CellIndex n{s.ix + dx, s.iy + dy};
+          if (!grid.Traversable(n)) continue;
+          const Vec2 p = grid.ToWorld(n);
+          const double d = (p - spot).norm();
+          if (d > options_.fallback_radius_m || d >= best) continue;
+          if (!std::isfinite(distances.DistanceM(p))) continue;
+          if (Near(p, visited, options_.visited_radius_m)) continue;
+          if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
+          best = d;
           c.position_world = p;
           c.status = Candidate::Status::kOk;
-          break;
         }
-      }
+      if (c.status != Candidate::Status::kOk)
+        c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
     }
     if (c.status == Candidate::Status::kOk) {
       if (Near(c.position_world, failed, options_.visited_radius_m)) {
@@ -117,7 +153,6 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
         c.status = Candidate::Status::kVisited;
       } else {
         c.path_m = distances.DistanceM(c.position_world);
-        if (!std::isfinite(c.path_m)) c.status = Candidate::Status::kUnreachable;
       }
     }
     if (c.status == Candidate::Status::kOk) {

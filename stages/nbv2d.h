@@ -25,6 +25,9 @@ struct Nbv2dOptions {
   // nor occupied. Jump edges that only skirt a wall (say, between door-jamb returns at a
   // grazing angle) or separate two explored areas are closed.
   double closed_probe_m = 0.3;
+  // When no spot in front of the edge can be reached (a thin wedge of explored space seen
+  // through a door), the reachable cell nearest to it within this radius stands in.
+  double fallback_radius_m = 1.5;
   double min_open_fraction = 0.3;
   void Validate() const;
 };

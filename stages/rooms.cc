@@ -39,6 +39,9 @@ void RoomsOptions::Validate() const {
   req(wall_height_m > 0.0, "wall_height_m", "must be > 0");
   req(min_line_m >= 0.0, "min_line_m", "must be >= 0");
   req(max_turn_deg > 90.0 && max_turn_deg <= 180.0, "max_turn_deg", "must be in (90, 180]");
+  req(max_outside_m >= 0.0, "max_outside_m", "must be >= 0");
+  req(join_m >= 0.0 && join_m < doorway_m, "join_m", "must be in [0, doorway_m)");
+  req(split_m >= 0.0, "split_m", "must be >= 0");
   req(max_known_overlap > 0.0 && max_known_overlap <= 1.0, "max_known_overlap",
       "must be in (0, 1]");
 }
@@ -62,33 +65,75 @@ RoomDetector::RoomDetector(const RoomsOptions& options) : options_(options) {
 bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<Room>& known,
                           Room* room) const {
   // Canonical order: the result must not depend on the order A arrives in.
-  // Lines of known rooms are spent: a wall face belongs to one room (the room next door
-  // sees the other face of the wall).
-  std::vector<char> spent(A_in.size(), 0);
-  for (const Room& k : known)
-    for (int i : k.lines)
-      if (i >= 0 && i < static_cast<int>(A_in.size())) spent[i] = 1;
-  std::vector<int> order;
-  for (int i = 0; i < static_cast<int>(A_in.size()); ++i)
-    if (!spent[i] && A_in[i].length() >= options_.min_line_m && A_in[i].a.allFinite() &&
-        A_in[i].b.allFinite())
-      order.push_back(i);
-  auto key = [&](int i) {
+  // Split lines at T-junctions (another line ends against their middle), so that a
+  // wall running past several rooms can bound each of them.
+  std::vector<Segment2> pieces;
+  std::vector<int> piece_of;  // index into A_in
+  for (int i = 0; i < static_cast<int>(A_in.size()); ++i) {
     const Segment2& s = A_in[i];
+    if (!s.a.allFinite() || !s.b.allFinite() || s.length() < options_.min_line_m) continue;
+    const double len = s.length();
+    const Vec2 d = (s.b - s.a) / len;
+    std::vector<double> cuts;
+    for (int j = 0; j < static_cast<int>(A_in.size()); ++j) {
+      if (j == i || A_in[j].length() < options_.min_line_m) continue;
+      for (const Vec2& q : {A_in[j].a, A_in[j].b}) {
+        const double t = (q - s.a).dot(d);
+        const Vec2 r = q - s.a;
+        const double off = std::abs(r.x() * d.y() - r.y() * d.x());
+        if (t > options_.min_line_m && t < len - options_.min_line_m && off <= options_.split_m)
+          cuts.push_back(t);
+      }
+    }
+    std::sort(cuts.begin(), cuts.end());
+    double from = 0.0;
+    for (double t : cuts) {
+      if (t - from < 0.5 * options_.min_line_m) continue;
+      pieces.push_back({s.a + from * d, s.a + t * d});
+      piece_of.push_back(i);
+      from = t;
+    }
+    pieces.push_back({s.a + from * d, s.b});
+    piece_of.push_back(i);
+  }
+  // Pieces on the boundary of a known room are spent: a wall face bounds one room (the
+  // room next door sees the other face of the wall).
+  auto on_known = [&](const Segment2& s) {
+    for (const Room& k : known)
+      for (std::size_t v = 0; v < k.polygon.size(); ++v) {
+        const Segment2 e{k.polygon[v], k.polygon[(v + 1) % k.polygon.size()]};
+        auto dist = [&](const Vec2& p) {
+          const Vec2 de = e.b - e.a;
+          const double l2 = de.squaredNorm();
+          const double t = l2 > 0 ? std::clamp((p - e.a).dot(de) / l2, 0.0, 1.0) : 0.0;
+          return (e.a + t * de - p).norm();
+        };
+        if (dist(s.a) < 0.02 && dist(s.b) < 0.02 && dist(s.mid()) < 0.02) return true;
+      }
+    return false;
+  };
+  // Canonical order: the result must not depend on the order A arrives in.
+  std::vector<int> order;
+  for (int i = 0; i < static_cast<int>(pieces.size()); ++i)
+    if (!on_known(pieces[i])) order.push_back(i);
+  auto key = [&](int i) {
+    const Segment2& s = pieces[i];
     const Vec2 lo = (s.a.x() < s.b.x() || (s.a.x() == s.b.x() && s.a.y() <= s.b.y())) ? s.a : s.b;
     const Vec2 hi = lo == s.a ? s.b : s.a;
     return std::make_tuple(lo.x(), lo.y(), hi.x(), hi.y());
   };
   std::sort(order.begin(), order.end(), [&](int x, int y) { return key(x) < key(y); });
   const int m = static_cast<int>(order.size());
-  auto seg = [&](int j) -> const Segment2& { return A_in[order[j]]; };
+  auto seg = [&](int j) -> const Segment2& { return pieces[order[j]]; };
   auto exit_point = [&](const Step& s) { return s.reversed ? seg(s.line).a : seg(s.line).b; };
   auto entry_point = [&](const Step& s) { return s.reversed ? seg(s.line).b : seg(s.line).a; };
 
-  std::vector<char> in_n(m, 0);  // N: lines found unfit to close a room
   for (int start = 0; start < m; ++start) {
-    if (in_n[start]) continue;
     for (bool start_reversed : {false, true}) {
+      // N: lines found unfit to close a room from this start. The paper keeps one N for
+      // all starts; a walk that begins against the room's orientation would then spend
+      // lines of a room it has not yet tried the right way round.
+      std::vector<char> in_n(m, 0);
       std::vector<Step> R{{start, start_reversed}};
       std::vector<char> in_r(m, 0);
       in_r[start] = 1;
@@ -100,33 +145,44 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
         const Vec2 dir = (exit_point(R.back()) - entry_point(R.back())).normalized();
         // A walk along a room's walls never doubles back: that would step onto the other
         // face of the same wall (the room next door) at a door jamb.
+        // The room is kept on the left of the walk (counter-clockwise loops): a line that
+        // starts behind the current wall (on its right, farther than half a wall's
+        // thickness) belongs to the room on the other side of that wall.
         auto turns_back = [&](int j, bool rev) {
           const Vec2 d = rev ? (seg(j).a - seg(j).b).normalized() : (seg(j).b - seg(j).a).normalized();
-          return dir.dot(d) < std::cos(options_.max_turn_deg * M_PI / 180.0);
+          if (dir.dot(d) < std::cos(options_.max_turn_deg * M_PI / 180.0)) return true;
+          const Vec2 q = (rev ? seg(j).b : seg(j).a) - p;
+          return -(dir.x() * q.y() - dir.y() * q.x()) > options_.max_outside_m;
         };
+        // Ends that touch (a corner, a T-junction) come first, the leftmost turn among
+        // them (the smallest loop with the room on the left); otherwise the nearest end
+        // within the doorway length.
         int best = -1;
         bool best_rev = false;
-        double best_d = options_.doorway_m;
+        std::pair<int, double> best_key{2, 0.0};
+        auto consider = [&](int j, bool rev, const Vec2& entry) {
+          const double d = (entry - p).norm();
+          if (d >= options_.doorway_m || turns_back(j, rev)) return;
+          const Vec2 dj = rev ? (seg(j).a - seg(j).b).normalized() : (seg(j).b - seg(j).a).normalized();
+          const double turn = std::atan2(dir.x() * dj.y() - dir.y() * dj.x(), dir.dot(dj));
+          const std::pair<int, double> k = d <= options_.join_m ? std::make_pair(0, -turn)
+                                                                : std::make_pair(1, d);
+          if (k < best_key) {
+            best_key = k;
+            best = j;
+            best_rev = rev;
+          }
+        };
         for (int j = 0; j < m; ++j) {
           if (in_n[j] || tried.back()[j]) continue;
           if (in_r[j] && j != start) continue;
           if (j == R.back().line) continue;
-          const double da = (seg(j).a - p).norm(), db = (seg(j).b - p).norm();
-          if (j == start) {
-            // Closing the loop: back into the starting line at its entry.
-            const double d = (entry_point(R.front()) - p).norm();
-            if (R.size() >= 3 && d < best_d && !turns_back(j, R.front().reversed)) {
-              best = j;
-              best_d = d;
-            }
+          if (j == start) {  // closing the loop: back into the starting line at its entry
+            if (R.size() >= 3) consider(j, R.front().reversed, entry_point(R.front()));
             continue;
           }
-          if (da < best_d && !turns_back(j, false)) {
-            best = j, best_rev = false, best_d = da;
-          }
-          if (db < best_d && !turns_back(j, true)) {
-            best = j, best_rev = true, best_d = db;
-          }
+          consider(j, false, seg(j).a);
+          consider(j, true, seg(j).b);
         }
         if (best < 0) {  // no adjacent line: R.last goes to N
           if (R.size() > 1) in_n[R.back().line] = 1;
@@ -148,7 +204,10 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
             if (clean.empty() || (v - clean.back()).norm() > 1e-6) clean.push_back(v);
           while (clean.size() > 1 && (clean.front() - clean.back()).norm() <= 1e-6) clean.pop_back();
           const RingCheck check = CheckRing(clean, 1e-6);
-          double area = check.ok() ? std::abs(SignedArea(clean)) : 0.0;
+          // Only counter-clockwise loops enclose the space on the walk's left; a clockwise
+          // loop means this start runs against its room: give it up.
+          double area = check.ok() ? SignedArea(clean) : 0.0;
+          if (check.ok() && area <= 0) break;
           bool is_known = false;
           if (area > options_.min_area_m2) {
             for (const Room& k : known) {
@@ -157,7 +216,6 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
             }
           }
           if (area > options_.min_area_m2 && !is_known) {
-            if (SignedArea(clean) < 0) std::reverse(clean.begin(), clean.end());
             room->polygon = clean;
             room->area_m2 = area;
             room->bbox = Eigen::AlignedBox2d();
@@ -166,7 +224,10 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
                 Eigen::Vector3d(room->bbox.min().x(), room->bbox.min().y(), 0.0),
                 Eigen::Vector3d(room->bbox.max().x(), room->bbox.max().y(), options_.wall_height_m));
             room->lines.clear();
-            for (const Step& s : R) room->lines.push_back(order[s.line]);
+            for (const Step& s : R) {
+              const int orig = piece_of[order[s.line]];
+              if (room->lines.empty() || room->lines.back() != orig) room->lines.push_back(orig);
+            }
             return true;
           }
           // Too small (a corner), self-crossing or known: the search goes on without R.last.
@@ -187,6 +248,30 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     }
   }
   return false;
+}
+
+void WallMap::Add(const Segment2& l) {
+  if (!l.a.allFinite() || !l.b.allFinite() || l.length() < 1e-6) return;
+  const Vec2 dl = (l.b - l.a) / l.length();
+  for (Segment2& e : lines_) {
+    const double len = e.length();
+    const Vec2 de = (e.b - e.a) / len;
+    if (std::abs(de.x() * dl.y() - de.y() * dl.x()) > std::sin(3.0 * M_PI / 180.0)) continue;
+    auto off = [&](const Vec2& p) {
+      const Vec2 q = p - e.a;
+      return std::abs(q.x() * de.y() - q.y() * de.x());
+    };
+    if (off(l.a) > tolerance_m_ || off(l.b) > tolerance_m_) continue;
+    const double ta = (l.a - e.a).dot(de), tb = (l.b - e.a).dot(de);
+    const double lo = std::min(ta, tb), hi = std::max(ta, tb);
+    if (lo > len + max_gap_m_ || hi < -max_gap_m_) continue;
+    const double new_lo = std::min(0.0, lo), new_hi = std::max(len, hi);
+    const Vec2 origin = e.a;
+    e.a = origin + new_lo * de;
+    e.b = origin + new_hi * de;
+    return;
+  }
+  lines_.push_back(l);
 }
 
 std::vector<Room> RoomDetector::DetectAll(const std::vector<Segment2>& A) const {

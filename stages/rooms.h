@@ -16,6 +16,9 @@ struct RoomsOptions {
   double min_line_m = 0.3;       // shorter lines are ignored (clutter)
   double max_known_overlap = 0.5;  // a loop covering more of a known room is not new
   double max_turn_deg = 150.0;   // the walk never turns back sharper than this
+  double max_outside_m = 0.06;   // next line may start this far behind the current wall
+  double join_m = 0.15;          // ends closer than this touch (corner or T-junction)
+  double split_m = 0.2;          // a line ending this close to another's middle splits it
   void Validate() const;
 };
 
@@ -34,14 +37,33 @@ class RoomDetector {
   explicit RoomDetector(const RoomsOptions& options);
   // Algorithm 1 over the set A of real edges: the first enclosed loop, starting from
   // each line in turn, whose area exceeds A_min and that is not a known room. The order
-  // of A does not matter: lines are taken in a canonical order. Lines of `known` rooms
-  // (indices into the same A) are not used again. Returns false if none.
+  // of A does not matter: lines are taken in a canonical order. Lines are split where
+  // another line ends against their middle; pieces on a known room's boundary are not
+  // used again. Returns false if none.
   bool Detect(const std::vector<Segment2>& A, const std::vector<Room>& known, Room* room) const;
   // Detect repeatedly until no new room is found (offline use and tests).
   std::vector<Room> DetectAll(const std::vector<Segment2>& A) const;
 
  private:
   RoomsOptions options_;
+};
+
+// The set A of the paper: every real high-band wall edge seen so far, in the world frame.
+// The same wall seen from several scans is kept once: a new line that lies on an existing
+// one (parallel within 3 degrees, both ends within `tolerance_m` of its line, no gap wider
+// than `max_gap_m` between them) extends it. Indices never change, so a Room's `lines`
+// stay valid as A grows.
+class WallMap {
+ public:
+  explicit WallMap(double tolerance_m = 0.05, double max_gap_m = 0.2)
+      : tolerance_m_(tolerance_m), max_gap_m_(max_gap_m) {}
+  void Add(const Segment2& line);
+  const std::vector<Segment2>& lines() const { return lines_; }
+
+ private:
+  double tolerance_m_;
+  double max_gap_m_;
+  std::vector<Segment2> lines_;
 };
 
 // Area of the intersection of two simple polygons (exact booleans), in m^2.

@@ -7,3 +7,5 @@ start: [3.0, 2.0, 0.0]
 walls:
   - points: [[0, 0], [6, 0], [6, 4], [0, 4]]
     closed: true
+rooms:                      # ground truth, between the wall centrelines
+  - {name: room, box: [0, 0, 6, 4]}

@@ -40,18 +40,18 @@ walls:
 
 doors:
   # corridor, south side
-  - {center: [3.0, 8.0], width_m: 1.0}     # S1
+  - {center: [3.0, 8.0], width_m: 0.9}     # S1
   - {center: [7.5, 8.0], width_m: 0.9}     # S2 storage
-  - {center: [11.0, 8.0], width_m: 1.0}    # S3 L-shaped
-  - {center: [15.0, 8.0], width_m: 1.0}    # S4
-  - {center: [20.0, 8.0], width_m: 1.2}    # S5 open-plan, west
-  - {center: [27.0, 8.0], width_m: 1.2}    # S5 open-plan, east
+  - {center: [11.0, 8.0], width_m: 0.9}    # S3 L-shaped
+  - {center: [15.0, 8.0], width_m: 0.9}    # S4
+  - {center: [20.0, 8.0], width_m: 0.9}    # S5 open-plan, west
+  - {center: [27.0, 8.0], width_m: 0.9}    # S5 open-plan, east
   # corridor, north side
-  - {center: [4.0, 10.0], width_m: 1.0}    # N1
+  - {center: [4.0, 10.0], width_m: 0.9}    # N1
   - {center: [10.0, 10.0], width_m: 0.9}   # N2 kitchenette
-  - {center: [15.5, 10.0], width_m: 1.1}   # N4 lab
-  - {center: [22.0, 10.0], width_m: 1.0}   # N5
-  - {center: [27.5, 10.0], width_m: 1.0}   # N7
+  - {center: [15.5, 10.0], width_m: 0.9}   # N4 lab
+  - {center: [22.0, 10.0], width_m: 0.9}   # N5
+  - {center: [27.5, 10.0], width_m: 0.9}   # N7
   # between rooms
   - {center: [6.0, 2.5], width_m: 0.9}     # S1 - S3
   - {center: [10.0, 13.0], width_m: 0.9}   # N2 - N3
@@ -136,3 +136,21 @@ furniture:
   - {type: box, center: [25.5, 12.0], size: [0.6, 0.6, 0.6]}
   # corridor: a cabinet at the east end
   - {type: box, center: [29.6, 9.0], size: [0.5, 1.0, 1.0]}
+
+# Ground truth: every space between the wall centrelines above (areas add up to the
+# 30 m x 18 m = 540 m2 of the floor).
+rooms:
+  - {name: S1, box: [0, 0, 6, 8]}                                  # meeting room, 48 m2
+  - {name: S2, box: [6, 5, 9, 8]}                                  # storage, 9 m2
+  - name: S3                                                       # L-shaped office, 47 m2
+    polygon: [[6, 0], [13, 0], [13, 8], [9, 8], [9, 5], [6, 5]]
+  - {name: S4, box: [13, 0, 17, 8]}                                # office, 32 m2
+  - {name: S5, box: [17, 0, 30, 8]}                                # open-plan, 104 m2
+  - {name: corridor, box: [0, 8, 30, 10]}                          # 60 m2
+  - {name: N1, box: [0, 10, 8, 18]}                                # conference, 64 m2
+  - {name: N2, box: [8, 10, 12, 13]}                               # kitchenette, 12 m2
+  - {name: N3, box: [8, 13, 12, 18]}                               # office, 20 m2
+  - {name: N4, box: [12, 10, 19, 18]}                              # lab, 56 m2
+  - {name: N5, box: [19, 10, 25, 15]}                              # office, 30 m2
+  - {name: N6, box: [19, 15, 25, 18]}                              # archive, 18 m2
+  - {name: N7, box: [25, 10, 30, 18]}                              # office, 40 m2

@@ -14,3 +14,6 @@ doors:
 furniture:
   - {type: table, center: [1.5, 3.0], size: [1.2, 0.8], height_m: 0.75}
   - {type: wardrobe, center: [8.6, 3.0], size: [0.6, 1.2, 2.0]}
+rooms:                      # ground truth, between the wall centrelines
+  - {name: A, box: [0, 0, 5, 4]}
+  - {name: B, box: [5, 0, 9, 4]}

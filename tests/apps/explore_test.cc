@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "io/config.h"
+#include "sim/world.h"
+#include "stages/rooms.h"
 
 namespace roomex::app {
 namespace {
@@ -111,9 +113,42 @@ TEST(ExploreTest, CommandLineMisuseIsAUsageError) {
   EXPECT_NE(Main(6, const_cast<char**>(a4)), 0);
 }
 
+TEST(ExploreTest, RoomsModeDetectsTheOfficeRoomsOnceEach) {
+  ExploreArgs a = Args("office.yaml", "explore_office_rooms");
+  a.figure_per_scan = false;
+  a.mode = ExploreMode::kRooms;
+  std::ostringstream progress;
+  const ExploreOutcome o = RunSimulatedExploration(a, progress);
+  EXPECT_EQ(o.report.status, "done");
+  const sim::World world = sim::LoadYamlWorld(a.world_path);
+  ASSERT_GE(world.rooms.size(), 8u);
+  // Most rooms are found, each detected room lies in one true room (>= 80% of its area),
+  // and no true room is detected twice.
+  EXPECT_GE(o.report.rooms.size(), world.rooms.size() / 2) << progress.str();
+  std::vector<int> hits(world.rooms.size(), 0);
+  for (const Room& r : o.report.rooms) {
+    double best = 0;
+    int best_k = -1;
+    for (std::size_t k = 0; k < world.rooms.size(); ++k) {
+      const double inter = IntersectionAreaM2(r.polygon, world.rooms[k].polygon);
+      if (inter > best) best = inter, best_k = static_cast<int>(k);
+    }
+    ASSERT_GE(best_k, 0);
+    EXPECT_GE(best, 0.8 * r.area_m2) << "room " << r.id << " straddles true rooms";
+    ++hits[best_k];
+    EXPECT_GE(r.detected_at_scan, 0);
+    EXPECT_NEAR(r.cuboid.max().z(), 2.6, 1e-9);
+  }
+  for (std::size_t k = 0; k < hits.size(); ++k)
+    EXPECT_LE(hits[k], 1) << world.rooms[k].name << " detected twice";
+  const auto report = nlohmann::json::parse(std::ifstream(fs::path(a.out_dir) / "report.json"));
+  ASSERT_EQ(report["rooms"].size(), o.report.rooms.size());
+  EXPECT_TRUE(fs::exists(fs::path(a.out_dir) / "figures" / "rooms.svg"));
+}
+
 TEST(ExploreTest, ModesNotBuiltYetSaySo) {
   ExploreArgs a = Args("two_rooms.yaml", "explore_rooms");
-  a.mode = ExploreMode::kRooms;
+  a.mode = ExploreMode::kGlobal3d;
   std::ostringstream progress;
   try {
     RunSimulatedExploration(a, progress);

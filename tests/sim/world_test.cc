@@ -382,6 +382,207 @@ TEST(WorldTest, LoadsTheOfficeAndEveryFreePlaceIsReachable) {
   EXPECT_GT(free_cells, 400 * 100);  // most of the 540 m2 is drivable
 }
 
+// ---- ground-truth rooms ----------------------------------------------------------------
+
+double RingAreaM2(const Ring2& ring) {  // signed: > 0 counter-clockwise
+  double a = 0.0;
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Vec2& p = ring[i];
+    const Vec2& q = ring[(i + 1) % ring.size()];
+    a += p.x() * q.y() - p.y() * q.x();
+  }
+  return 0.5 * a;
+}
+
+double DistToRingM(const Ring2& ring, const Vec2& p) {
+  double best = kInf;
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Vec2& a = ring[i];
+    const Vec2 ab = ring[(i + 1) % ring.size()] - a;
+    const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * ab - p).norm());
+  }
+  return best;
+}
+
+// Crossing-number test; meant for points not on the boundary.
+bool InRing(const Ring2& ring, const Vec2& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Vec2 &a = ring[i], &b = ring[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+const TrueRoom* FindRoom(const World& world, const std::string& name) {
+  for (const auto& r : world.rooms) {
+    if (r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+TEST(WorldTest, OfficeRoomsTileTheBuildingWithoutOverlap) {
+  const World world = World::LoadAny(WorldPath("office.yaml"));
+  ASSERT_EQ(world.rooms.size(), 13u);
+  for (const char* name : {"S1", "S2", "S3", "S4", "S5", "N1", "N2", "N3", "N4", "N5", "N6",
+                           "N7", "corridor"}) {
+    EXPECT_NE(FindRoom(world, name), nullptr) << name;
+  }
+  double total_m2 = 0.0;
+  for (const auto& r : world.rooms) {
+    const double a = RingAreaM2(r.polygon);
+    EXPECT_GT(a, 0.0) << r.name << " is not counter-clockwise";
+    total_m2 += a;
+  }
+  EXPECT_NEAR(total_m2, 30.0 * 18.0, 0.1);
+  ASSERT_NE(FindRoom(world, "S3"), nullptr);
+  EXPECT_EQ(FindRoom(world, "S3")->polygon.size(), 6u);  // the L
+  EXPECT_NEAR(RingAreaM2(FindRoom(world, "S3")->polygon), 47.0, 1e-9);
+
+  // Pairwise overlap and coverage on a 0.1 m grid over the building plus a 0.5 m margin:
+  // a sample is in at most one room, in exactly one inside the outer wall and in none
+  // outside it. Samples on a room boundary (a wall centreline) are skipped.
+  std::vector<int> samples(world.rooms.size(), 0);
+  int overlaps = 0, uncovered = 0, outside = 0, on_walls = 0;
+  for (int j = 0; j < 190; ++j) {
+    for (int i = 0; i < 310; ++i) {
+      const Vec2 p(-0.5 + 0.1 * i, -0.5 + 0.1 * j);
+      bool on_wall = false;
+      std::vector<std::size_t> in;
+      for (std::size_t k = 0; k < world.rooms.size(); ++k) {
+        if (DistToRingM(world.rooms[k].polygon, p) < 1e-6) on_wall = true;
+        if (InRing(world.rooms[k].polygon, p)) in.push_back(k);
+      }
+      if (on_wall) {
+        ++on_walls;
+        continue;
+      }
+      const bool inside = p.x() > 0.0 && p.x() < 30.0 && p.y() > 0.0 && p.y() < 18.0;
+      if (in.size() == 1) ++samples[in[0]];
+      if (in.size() > 1 && ++overlaps <= 5) {
+        ADD_FAILURE() << world.rooms[in[0]].name << " and " << world.rooms[in[1]].name
+                      << " overlap at (" << p.x() << ", " << p.y() << ")";
+      }
+      if (inside && in.empty() && ++uncovered <= 5) {
+        ADD_FAILURE() << "(" << p.x() << ", " << p.y() << ") is in no room";
+      }
+      if (!inside && !in.empty() && ++outside <= 5) {
+        ADD_FAILURE() << world.rooms[in[0]].name << " reaches outside the building at ("
+                      << p.x() << ", " << p.y() << ")";
+      }
+    }
+  }
+  EXPECT_EQ(overlaps, 0);
+  EXPECT_EQ(uncovered, 0);
+  EXPECT_EQ(outside, 0);
+  EXPECT_GT(on_walls, 0);  // the grid does hit the centrelines
+  // The samples agree with the shoelace areas (each interior sample stands for 0.01 m2,
+  // each room loses about half a sample per 0.1 m of perimeter to its boundary).
+  for (std::size_t k = 0; k < world.rooms.size(); ++k) {
+    double perimeter_m = 0.0;
+    const Ring2& ring = world.rooms[k].polygon;
+    for (std::size_t v = 0; v < ring.size(); ++v) perimeter_m += (ring[(v + 1) % ring.size()] - ring[v]).norm();
+    EXPECT_NEAR(samples[k] * 0.01, RingAreaM2(ring), 0.1 * perimeter_m)
+        << world.rooms[k].name;
+  }
+
+  // The start is in the corridor.
+  const TrueRoom* corridor = FindRoom(world, "corridor");
+  ASSERT_NE(corridor, nullptr);
+  EXPECT_TRUE(InRing(corridor->polygon, world.start.xy()));
+  for (const auto& r : world.rooms) {
+    if (r.name != "corridor") EXPECT_FALSE(InRing(r.polygon, world.start.xy())) << r.name;
+  }
+}
+
+TEST(WorldTest, OfficeRoomEdgesRunAlongTheWalls) {
+  // Every room edge is a wall centreline, except where a door cuts it: sample each edge
+  // every 0.2 m (ends excluded) and cast both ways across it at 1 m height; a sample
+  // inside a 0.12 m wall hits a face within 0.06 m on both sides.
+  const World world = World::LoadAny(WorldPath("office.yaml"));
+  ASSERT_EQ(world.rooms.size(), 13u);
+  for (const auto& r : world.rooms) {
+    const Ring2& ring = r.polygon;
+    for (std::size_t v = 0; v < ring.size(); ++v) {
+      const Vec2 a = ring[v], b = ring[(v + 1) % ring.size()];
+      const double length_m = (b - a).norm();
+      const Vec2 d = (b - a) / length_m;
+      const Eigen::Vector3d across(-d.y(), d.x(), 0.0);
+      int n = 0, in_wall = 0;
+      for (double s = 0.1; s < length_m - 0.05; s += 0.2) {
+        const Vec2 p = a + s * d;
+        const Eigen::Vector3d o(p.x(), p.y(), 1.0);
+        ++n;
+        if (CastM(world.mesh, o, across, 1.0) <= 0.0601 &&
+            CastM(world.mesh, o, -across, 1.0) <= 0.0601) {
+          ++in_wall;
+        }
+      }
+      ASSERT_GT(n, 0);
+      EXPECT_GE(in_wall, 0.6 * n) << r.name << " edge " << v << " (" << a.transpose()
+                                  << ") - (" << b.transpose() << "): " << in_wall << " of "
+                                  << n << " samples in a wall";
+    }
+  }
+}
+
+TEST(WorldTest, SmallWorldsListTheirRooms) {
+  const World box = World::LoadAny(WorldPath("box_room.yaml"));
+  ASSERT_EQ(box.rooms.size(), 1u);
+  EXPECT_NEAR(RingAreaM2(box.rooms[0].polygon), 24.0, 1e-9);
+  EXPECT_TRUE(InRing(box.rooms[0].polygon, box.start.xy()));
+  const World two = World::LoadAny(WorldPath("two_rooms.yaml"));
+  ASSERT_EQ(two.rooms.size(), 2u);
+  EXPECT_EQ(two.rooms[0].name, "A");
+  EXPECT_EQ(two.rooms[1].name, "B");
+  EXPECT_NEAR(RingAreaM2(two.rooms[0].polygon), 20.0, 1e-9);
+  EXPECT_NEAR(RingAreaM2(two.rooms[1].polygon), 16.0, 1e-9);
+  EXPECT_TRUE(InRing(two.rooms[0].polygon, two.start.xy()));
+  EXPECT_FALSE(InRing(two.rooms[1].polygon, two.start.xy()));
+  // A world without `rooms` has none.
+  const std::string path = TempPath("no_rooms.yaml");
+  WriteFile(path, "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n");
+  EXPECT_TRUE(LoadYamlWorld(path).rooms.empty());
+}
+
+TEST(WorldTest, RoomPolygonsAreStoredCounterClockwise) {
+  const std::string path = TempPath("rooms_orientation.yaml");
+  WriteFile(path,
+            "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n"
+            "rooms:\n"
+            "  - {name: cw, polygon: [[0, 0], [0, 4], [3, 4], [3, 2], [2, 2], [2, 0]]}\n"
+            "  - {name: ccw, polygon: [[5, 0], [8, 0], [8, 3]]}\n"
+            "  - {name: box, box: [10, 1, 12, 4]}\n");
+  const World world = LoadYamlWorld(path);
+  ASSERT_EQ(world.rooms.size(), 3u);
+  const Ring2& cw = world.rooms[0].polygon;
+  EXPECT_EQ(world.rooms[0].name, "cw");
+  ASSERT_EQ(cw.size(), 6u);
+  EXPECT_NEAR(RingAreaM2(cw), 10.0, 1e-9);  // reversed, so positive
+  // The same vertices in the opposite order.
+  const Ring2 given = {{0, 0}, {0, 4}, {3, 4}, {3, 2}, {2, 2}, {2, 0}};
+  std::size_t start = 0;
+  while (start < cw.size() && !cw[start].isApprox(given[0])) ++start;
+  ASSERT_LT(start, cw.size());
+  for (std::size_t k = 0; k < given.size(); ++k) {
+    EXPECT_TRUE(cw[(start + cw.size() - k) % cw.size()].isApprox(given[k], 1e-12)) << k;
+  }
+  const Ring2& ccw = world.rooms[1].polygon;  // kept as given
+  ASSERT_EQ(ccw.size(), 3u);
+  EXPECT_TRUE(ccw[0].isApprox(Vec2(5, 0)));
+  EXPECT_TRUE(ccw[1].isApprox(Vec2(8, 0)));
+  EXPECT_TRUE(ccw[2].isApprox(Vec2(8, 3)));
+  const Ring2& box = world.rooms[2].polygon;
+  ASSERT_EQ(box.size(), 4u);
+  EXPECT_NEAR(RingAreaM2(box), 6.0, 1e-9);
+  EXPECT_TRUE(box[0].isApprox(Vec2(10, 1)));
+  EXPECT_TRUE(box[2].isApprox(Vec2(12, 4)));
+}
+
 void ExpectYamlError(const std::string& name, const std::string& yaml,
                      const std::string& needle1, const std::string& needle2) {
   const std::string path = TempPath(name);
@@ -423,6 +624,56 @@ TEST(WorldTest, YamlErrorsNameTheFileAndTheKeyPath) {
   ExpectYamlError("nowalls.yaml", "start: [1, 1, 0]\nwalls: []\n", "walls", "at least one wall");
   const std::string missing = TempPath("does_not_exist.yaml");
   EXPECT_CONTAINS(ErrorOf([&] { LoadYamlWorld(missing); }), missing);
+}
+
+TEST(WorldTest, BadRoomsAreErrorsNamingTheKeyPath) {
+  const std::string base = "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n";
+  const std::string two = "rooms:\n  - {name: a, box: [0, 0, 1, 1]}\n"
+                          "  - {name: b, polygon: [[1, 0], [2, 0], [2, 1]]}\n";
+  ExpectYamlError("room_key.yaml", base + two + "  - {name: c, polgon: [[0, 0], [1, 0], [1, 1]]}\n",
+                  "rooms[2].polgon: unknown key", "line 6");
+  ExpectYamlError("room_dup.yaml", base + two + "  - {name: a, box: [5, 5, 6, 6]}\n",
+                  "rooms[2].name: duplicate room name 'a'", "rooms[0]");
+  ExpectYamlError("room_list.yaml", base + "rooms: {name: a}\n", "rooms", "expected a list");
+  ExpectYamlError("room_map.yaml", base + "rooms: [[0, 0]]\n", "rooms[0]", "expected a map");
+  ExpectYamlError("room_name.yaml", base + "rooms: [{box: [0, 0, 1, 1]}]\n", "rooms[0].name",
+                  "missing required key");
+  ExpectYamlError("room_empty_name.yaml", base + "rooms: [{name: '', box: [0, 0, 1, 1]}]\n",
+                  "rooms[0].name", "must not be empty");
+  ExpectYamlError("room_name_type.yaml", base + "rooms: [{name: [a], box: [0, 0, 1, 1]}]\n",
+                  "rooms[0].name", "expected a string");
+  ExpectYamlError("room_shape.yaml", base + "rooms: [{name: a}]\n", "rooms[0]",
+                  "needs a polygon or a box");
+  ExpectYamlError("room_both.yaml",
+                  base + "rooms: [{name: a, box: [0, 0, 1, 1], polygon: [[0, 0], [1, 0], [1, 1]]}]\n",
+                  "rooms[0]", "either polygon or box");
+  ExpectYamlError("room_box_len.yaml", base + "rooms: [{name: a, box: [0, 0, 1]}]\n",
+                  "rooms[0].box", "list of 4 numbers");
+  ExpectYamlError("room_box_x.yaml", base + "rooms: [{name: a, box: [1, 0, 1, 1]}]\n",
+                  "rooms[0].box", "x1 > x0");
+  ExpectYamlError("room_box_y.yaml", base + "rooms: [{name: a, box: [0, 2, 1, 1]}]\n",
+                  "rooms[0].box", "y1 > y0");
+  ExpectYamlError("room_box_num.yaml", base + "rooms: [{name: a, box: [0, 0, wide, 1]}]\n",
+                  "rooms[0].box[2]", "expected a number");
+  ExpectYamlError("room_poly_type.yaml", base + "rooms: [{name: a, polygon: 3}]\n",
+                  "rooms[0].polygon", "expected a list");
+  ExpectYamlError("room_poly_short.yaml", base + "rooms: [{name: a, polygon: [[0, 0], [1, 0]]}]\n",
+                  "rooms[0].polygon", "at least 3 vertices");
+  ExpectYamlError("room_poly_num.yaml",
+                  base + "rooms: [{name: a, polygon: [[0, 0], [1, 0], [1, y]]}]\n",
+                  "rooms[0].polygon[2][1]", "expected a number");
+  ExpectYamlError("room_poly_pt.yaml",
+                  base + "rooms: [{name: a, polygon: [[0, 0], [1, 0, 2], [1, 1]]}]\n",
+                  "rooms[0].polygon[1]", "list of 2 numbers");
+  ExpectYamlError("room_poly_flat.yaml",
+                  base + "rooms: [{name: a, polygon: [[0, 0], [1, 0], [2, 0]]}]\n",
+                  "rooms[0].polygon", "area");
+  ExpectYamlError("room_poly_cross.yaml",
+                  base + "rooms: [{name: a, polygon: [[0, 0], [4, 4], [4, 0], [0, 1]]}]\n",
+                  "rooms[0].polygon", "intersect");
+  ExpectYamlError("room_poly_repeat.yaml",
+                  base + "rooms: [{name: a, polygon: [[0, 0], [1, 0], [1, 0], [1, 1]]}]\n",
+                  "rooms[0].polygon", "repeats");
 }
 
 TEST(WorldTest, LoadAnyRejectsAnUnknownFormat) {

@@ -120,6 +120,34 @@ TEST(RoomsTest, KnownRoomIsNotDetectedAgain) {
   EXPECT_FALSE(det.Detect(lines, {first}, &again));
 }
 
+TEST(WallMapTest, TheSameWallSeenTwiceIsKeptOnce) {
+  WallMap walls;
+  walls.Add(S(0, 0, 3, 0.01));
+  walls.Add(S(2.5, 0.02, 6, 0.0));    // overlaps and extends it
+  walls.Add(S(6.1, 0.0, 8, 0.01));    // 0.1 m gap: the same wall
+  walls.Add(S(9, 0, 10, 0));          // 1 m gap: a door, another line
+  walls.Add(S(0, 0.3, 3, 0.3));       // parallel but 0.3 m off: another wall
+  walls.Add(S(3, 0, 3, 4));           // perpendicular
+  ASSERT_EQ(walls.lines().size(), 4u);
+  EXPECT_NEAR(walls.lines()[0].a.x(), 0.0, 1e-9);
+  EXPECT_NEAR(walls.lines()[0].b.x(), 8.0, 0.01);
+}
+
+TEST(WallMapTest, RoomsFromDuplicatedViewsAreTheSame) {
+  // Each wall of the rectangle seen three times, in pieces, as from three scans.
+  WallMap walls;
+  for (int view = 0; view < 3; ++view)
+    for (const Segment2& s : RoomLines(0, 0, 6, 4)) {
+      const Vec2 d = s.b - s.a;
+      walls.Add({s.a + 0.1 * view * d, s.a + (0.5 + 0.25 * view) * d});
+      walls.Add({s.a + 0.4 * d, s.b});
+    }
+  EXPECT_EQ(walls.lines().size(), 4u);
+  const auto rooms = RoomDetector(RoomsOptions{}).DetectAll(walls.lines());
+  ASSERT_EQ(rooms.size(), 1u);
+  EXPECT_NEAR(rooms[0].area_m2, 24.0, 0.1);
+}
+
 TEST(RoomsTest, RejectsBadOptions) {
   RoomsOptions o;
   o.doorway_m = 0;

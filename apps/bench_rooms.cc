@@ -1,0 +1,527 @@
+#include "apps/bench_rooms.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <streambuf>
+#include <string>
+#include <vector>
+
+#include "apps/explore.h"
+#include "io/run_folder.h"
+#include "sim/room_score.h"
+#include "sim/world.h"
+
+namespace roomex::app {
+namespace fs = std::filesystem;
+namespace {
+
+#ifndef ROOMEX_SOURCE_DIR
+#define ROOMEX_SOURCE_DIR "."
+#endif
+
+using Json = nlohmann::ordered_json;
+
+constexpr int kMinGtPixels = 100;  // ground-truth regions of this many pixels or fewer are dropped
+constexpr int kFreeThreshold = 250;  // pixels above this are free (map and ground truth)
+constexpr const char* kGtSuffix = "_gt_segmentation";
+constexpr const char* kFurnituresSuffix = "_furnitures";
+
+const char* kUsage =
+    "usage: roomex bench rooms DIR --out FILE.json [options]\n"
+    "\n"
+    "  For every map NAME.png in DIR with a NAME_gt_segmentation.png beside it (and its\n"
+    "  NAME_furnitures.png variant, scored against the same ground truth): explore it in\n"
+    "  simulation with room detection on and score the detected rooms against the ground\n"
+    "  truth (precision and recall as room means and pixel-pooled, mean IoU).\n"
+    "\n"
+    "  --out FILE.json   the results (required); pictures go to <FILE stem>_figures/\n"
+    "  --config PATH     pipeline config (default configs/default.yaml)\n"
+    "  --max-scans N     stop each exploration after N scans (default: the config's)\n"
+    "  --only NAME       run only the map NAME (both variants)\n"
+    "  --no-furnitures   skip the _furnitures variants\n"
+    "  --keep-runs       keep each exploration's run folder in <FILE stem>_runs/\n"
+    "  --quiet           no per-scan progress lines\n";
+
+struct BenchArgs {
+  std::string dir;
+  std::string out;
+  std::string config = "configs/default.yaml";
+  bool config_given = false;
+  std::optional<int> max_scans;
+  std::string only;
+  bool furnitures = true;
+  bool keep_runs = false;
+  bool quiet = false;
+};
+
+// A path as given, or else relative to the source tree (as `roomex explore` does).
+std::string Resolve(const std::string& path) {
+  if (path.empty() || fs::exists(path)) return path;
+  const fs::path alt = fs::path(ROOMEX_SOURCE_DIR) / path;
+  return fs::exists(alt) ? alt.string() : path;
+}
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+bool ParseInt(const std::string& s, long lo, long hi, long* out) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (errno || end == s.c_str() || *end != '\0' || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+BenchArgs Parse(int argc, char** argv) {
+  if (argc < 4) throw std::invalid_argument("missing DIR");
+  BenchArgs a;
+  a.dir = argv[3];
+  if (a.dir.rfind("--", 0) == 0) throw std::invalid_argument("missing DIR before " + a.dir);
+  for (int i = 4; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(k + " needs a value");
+      return argv[++i];
+    };
+    if (k == "--out") {
+      a.out = value();
+    } else if (k == "--config") {
+      a.config = value();
+      a.config_given = true;
+    } else if (k == "--max-scans") {
+      const std::string v = value();
+      long n;
+      if (!ParseInt(v, 1, 100000, &n))
+        throw std::invalid_argument("--max-scans " + v + ": expected a whole number 1..100000");
+      a.max_scans = static_cast<int>(n);
+    } else if (k == "--only") {
+      a.only = value();
+    } else if (k == "--no-furnitures") {
+      a.furnitures = false;
+    } else if (k == "--keep-runs") {
+      a.keep_runs = true;
+    } else if (k == "--quiet") {
+      a.quiet = true;
+    } else {
+      throw std::invalid_argument("unknown option " + k);
+    }
+  }
+  if (a.out.empty()) throw std::invalid_argument("--out FILE.json is required");
+  return a;
+}
+
+// Forwards to `out`, starting every line with `prefix` (the exploration's progress lines
+// nested under the benchmark's).
+class PrefixBuf : public std::streambuf {
+ public:
+  PrefixBuf(std::ostream& out, std::string prefix) : out_(out), prefix_(std::move(prefix)) {}
+
+ protected:
+  int overflow(int ch) override {
+    if (ch == traits_type::eof()) return traits_type::not_eof(ch);
+    if (at_line_start_) out_ << prefix_;
+    out_.put(static_cast<char>(ch));
+    at_line_start_ = ch == '\n';
+    if (at_line_start_) out_.flush();
+    return ch;
+  }
+  int sync() override {
+    out_.flush();
+    return 0;
+  }
+
+ private:
+  std::ostream& out_;
+  std::string prefix_;
+  bool at_line_start_ = true;
+};
+
+struct MapJob {
+  std::string name;     // NAME
+  std::string variant;  // "plain" or "furnitures"
+  fs::path map_png;     // the world
+  fs::path plain_png;   // NAME.png: its free pixels are where areas are counted
+  fs::path gt_png;      // NAME_gt_segmentation.png
+  std::string Key() const { return variant == "plain" ? name : name + kFurnituresSuffix; }
+};
+
+std::vector<MapJob> FindMaps(const BenchArgs& a) {
+  std::error_code ec;
+  if (!fs::is_directory(a.dir, ec)) throw std::runtime_error(a.dir + ": not a directory");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(a.dir, ec)) {
+    const fs::path p = e.path();
+    if (p.extension() != ".png") continue;
+    const std::string stem = p.stem().string();
+    if (EndsWith(stem, kGtSuffix) || EndsWith(stem, kFurnituresSuffix)) continue;
+    if (!fs::is_regular_file(fs::path(a.dir) / (stem + kGtSuffix + ".png"), ec)) continue;
+    names.push_back(stem);
+  }
+  if (ec) throw std::runtime_error(a.dir + ": cannot list the directory: " + ec.message());
+  std::sort(names.begin(), names.end());
+  if (!a.only.empty()) {
+    const bool found = std::find(names.begin(), names.end(), a.only) != names.end();
+    names.assign(found ? 1 : 0, a.only);
+    if (!found)
+      throw std::runtime_error((fs::path(a.dir) / (a.only + ".png")).string() +
+                               ": no such map with a " + kGtSuffix + ".png beside it");
+  }
+  if (names.empty())
+    throw std::runtime_error(a.dir + ": no NAME.png with a NAME" + kGtSuffix + ".png beside it");
+  std::vector<MapJob> jobs;
+  for (const std::string& n : names) {
+    MapJob j;
+    j.name = n;
+    j.variant = "plain";
+    j.plain_png = j.map_png = fs::path(a.dir) / (n + ".png");
+    j.gt_png = fs::path(a.dir) / (n + kGtSuffix + ".png");
+    jobs.push_back(j);
+    const fs::path furn = fs::path(a.dir) / (n + kFurnituresSuffix + ".png");
+    if (a.furnitures && fs::is_regular_file(furn, ec)) {
+      j.variant = "furnitures";
+      j.map_png = furn;
+      jobs.push_back(j);
+    }
+  }
+  return jobs;
+}
+
+struct Row {
+  MapJob job;
+  std::string status;  // the exploration's status, or "error"
+  std::string error;
+  int scans = 0;
+  double time_s = 0.0;
+  sim::SegmentationScore score;
+  Json json;
+};
+
+const char* kScoreKeys[] = {"precision_room_mean", "precision_pixel", "recall_room_mean",
+                            "recall_pixel", "mean_iou"};
+
+std::vector<double> ScoreValues(const sim::SegmentationScore& s) {
+  return {s.precision_room_mean, s.precision_pixel, s.recall_room_mean, s.recall_pixel, s.mean_iou};
+}
+
+std::string Fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, v);
+  return buf;
+}
+
+// Explores one map and scores it; throws on a bad file.
+void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figures_dir,
+            const fs::path& runs_dir, Row* row) {
+  const MapJob& job = row->job;
+  const auto t0 = std::chrono::steady_clock::now();
+  const sim::FloorPlanOptions floor_plan = [&] {
+    sim::FloorPlanOptions o;
+    o.free_threshold = kFreeThreshold;
+    o.furniture_blobs = job.variant == "furnitures";
+    return o;
+  }();
+  const double res = floor_plan.resolution_m;
+  const sim::GrayImage plain = sim::ReadGrayPng(job.plain_png.string());
+  const sim::GrayImage shown =
+      job.map_png == job.plain_png ? plain : sim::ReadGrayPng(job.map_png.string());
+  const sim::LabelImage truth = sim::GroundTruthRooms(job.gt_png.string(), kMinGtPixels);
+  auto same_size = [&](const fs::path& p, int w, int h) {
+    if (w != plain.width || h != plain.height)
+      throw std::runtime_error(p.string() + ": image is " + std::to_string(w) + " x " +
+                               std::to_string(h) + ", but " + job.plain_png.string() + " is " +
+                               std::to_string(plain.width) + " x " + std::to_string(plain.height));
+  };
+  same_size(job.gt_png, truth.width, truth.height);
+  same_size(job.map_png, shown.width, shown.height);
+  const std::vector<std::uint8_t> free_mask = sim::FreeMask(plain, kFreeThreshold);
+
+  ExploreArgs ea;
+  ea.world_path = job.map_png.string();
+  ea.config_path = config;
+  ea.mode = ExploreMode::kRooms;
+  ea.max_scans = a.max_scans;
+  ea.figure_per_scan = false;
+  ea.quiet = a.quiet;
+  ea.floor_plan = floor_plan;
+  const bool temp_run = runs_dir.empty();
+  ea.out_dir =
+      (temp_run ? fs::temp_directory_path() /
+                      ("roomex_bench_rooms_" + std::to_string(::getpid()) + "_" + job.Key())
+                : runs_dir / job.Key())
+          .string();
+  std::error_code ec;
+  if (temp_run) fs::remove_all(ea.out_dir, ec);
+  ExploreOutcome outcome;
+  {
+    PrefixBuf buf(std::cout, "    ");
+    std::ostream progress(&buf);
+    try {
+      outcome = RunSimulatedExploration(ea, progress);
+    } catch (...) {
+      progress.flush();
+      if (temp_run) fs::remove_all(ea.out_dir, ec);
+      throw;
+    }
+    progress.flush();
+  }
+  if (temp_run) fs::remove_all(ea.out_dir, ec);
+  const io::RunReport& report = outcome.report;
+
+  std::vector<Ring2> polygons;
+  for (const Room& r : report.rooms) polygons.push_back(r.polygon);
+  const sim::LabelImage detected = sim::RasterizeRooms(polygons, plain.width, plain.height, res);
+  row->score = sim::Score(detected, truth, free_mask);
+  row->status = report.status;
+  row->scans = report.scans;
+  const sim::SegmentationScore& s = row->score;
+
+  const fs::path figure = figures_dir / (job.Key() + ".png");
+  std::ostringstream l1, l2;
+  l1 << job.Key() << " (" << job.variant << "): " << report.scans << " scans, " << report.status
+     << ", detected " << s.detected_rooms << " / true " << s.gt_rooms << " rooms";
+  l2 << "P_room " << Fmt("%.3f", s.precision_room_mean) << "  P_pix "
+     << Fmt("%.3f", s.precision_pixel) << "  R_room " << Fmt("%.3f", s.recall_room_mean)
+     << "  R_pix " << Fmt("%.3f", s.recall_pixel) << "  IoU " << Fmt("%.3f", s.mean_iou);
+  sim::WriteRoomsPicture(
+      figure.string(), shown, truth, detected, polygons, res,
+      {l1.str(), l2.str(), "true rooms: pastel; detected: outline + fill, numbered in order"});
+  row->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const double px_m2 = res * res;
+  Json& j = row->json;
+  j["explored_area_m2"] = report.explored_area_m2;
+  j["reachable_free_area_m2"] = report.reachable_free_area_m2;
+  j["path_length_m"] = report.path_length_m;
+  j["figure"] = figure.string();
+  if (!temp_run) j["run_dir"] = ea.out_dir;
+  Json det = Json::array();
+  for (const sim::RoomMatch& m : s.detected) {
+    const Room& r = report.rooms[static_cast<std::size_t>(m.label - 1)];
+    det.push_back({{"label", m.label},
+                   {"id", r.id},
+                   {"detected_at_scan", r.detected_at_scan},
+                   {"polygon_area_m2", r.area_m2},
+                   {"free_area_m2", m.area_px * px_m2},
+                   {"gt_match", m.match},
+                   {"overlap_m2", m.overlap_px * px_m2},
+                   {"precision", m.ratio}});
+  }
+  Json gt = Json::array();
+  for (const sim::RoomMatch& m : s.truth) {
+    gt.push_back({{"label", m.label},
+                  {"area_m2", m.area_px * px_m2},
+                  {"detected_match", m.match},
+                  {"overlap_m2", m.overlap_px * px_m2},
+                  {"recall", m.ratio},
+                  {"iou", m.iou}});
+  }
+  j["detected"] = det;
+  j["truth"] = gt;
+}
+
+Json RowJson(const Row& r) {
+  Json j;
+  j["name"] = r.job.name;
+  j["variant"] = r.job.variant;
+  j["map"] = r.job.map_png.string();
+  j["ground_truth"] = r.job.gt_png.string();
+  j["status"] = r.status;
+  if (!r.error.empty()) j["error"] = r.error;
+  j["scans"] = r.scans;
+  j["time_s"] = r.time_s;
+  j["detected_rooms"] = r.score.detected_rooms;
+  j["gt_rooms"] = r.score.gt_rooms;
+  const std::vector<double> v = ScoreValues(r.score);
+  for (std::size_t k = 0; k < v.size(); ++k) j[kScoreKeys[k]] = v[k];
+  for (const auto& [k, val] : r.json.items()) j[k] = val;
+  return j;
+}
+
+// Means over the rows that ran (not "error") and pass `keep`.
+template <typename Keep>
+Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) {
+  std::vector<double> sum(std::size(kScoreKeys), 0.0);
+  int n = 0, det = 0, gt = 0, scans = 0;
+  double time_s = 0.0;
+  for (const Row& r : rows) {
+    if (r.status == "error" || !keep(r)) continue;
+    const std::vector<double> v = ScoreValues(r.score);
+    for (std::size_t k = 0; k < v.size(); ++k) sum[k] += v[k];
+    det += r.score.detected_rooms;
+    gt += r.score.gt_rooms;
+    scans += r.scans;
+    time_s += r.time_s;
+    ++n;
+  }
+  Json j;
+  j["name"] = name;
+  j["maps"] = n;
+  for (std::size_t k = 0; k < sum.size(); ++k) j[kScoreKeys[k]] = n ? sum[k] / n : 0.0;
+  j["detected_rooms_total"] = det;
+  j["gt_rooms_total"] = gt;
+  j["scans_mean"] = n ? static_cast<double>(scans) / n : 0.0;
+  j["time_s_total"] = time_s;
+  return j;
+}
+
+std::string TableHeader() {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "%-22s %-10s %5s %-9s %4s %4s %7s %7s %7s %7s %7s %8s", "map",
+                "variant", "scans", "status", "det", "gt", "P_room", "P_pix", "R_room", "R_pix",
+                "IoU", "time_s");
+  return buf;
+}
+
+std::string TableRow(const Row& r) {
+  char buf[240];
+  const sim::SegmentationScore& s = r.score;
+  std::snprintf(buf, sizeof(buf),
+                "%-22s %-10s %5d %-9s %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %8.1f",
+                r.job.name.c_str(), r.job.variant.c_str(), r.scans, r.status.c_str(),
+                s.detected_rooms, s.gt_rooms, s.precision_room_mean, s.precision_pixel,
+                s.recall_room_mean, s.recall_pixel, s.mean_iou, r.time_s);
+  return buf;
+}
+
+std::string MeanRow(const Json& m, const std::string& variant) {
+  char buf[240];
+  std::snprintf(buf, sizeof(buf),
+                "%-22s %-10s %5.0f %-9s %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %8.1f",
+                ("mean (" + std::to_string(m["maps"].get<int>()) + " maps)").c_str(),
+                variant.c_str(), m["scans_mean"].get<double>(), "",
+                m["detected_rooms_total"].get<int>(), m["gt_rooms_total"].get<int>(),
+                m["precision_room_mean"].get<double>(), m["precision_pixel"].get<double>(),
+                m["recall_room_mean"].get<double>(), m["recall_pixel"].get<double>(),
+                m["mean_iou"].get<double>(), m["time_s_total"].get<double>());
+  return buf;
+}
+
+int Run(const BenchArgs& a) {
+  const std::vector<MapJob> jobs = FindMaps(a);
+  std::string config = Resolve(a.config);
+  if (!fs::exists(config)) {
+    if (a.config_given) throw std::runtime_error(a.config + ": config file does not exist");
+    config.clear();  // code defaults
+  }
+  const fs::path out(a.out);
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  const fs::path base = out.parent_path() / out.stem();
+  const fs::path figures_dir = base.string() + "_figures";
+  fs::create_directories(figures_dir);
+  const fs::path runs_dir = a.keep_runs ? fs::path(base.string() + "_runs") : fs::path();
+  if (!runs_dir.empty()) fs::create_directories(runs_dir);
+
+  std::cout << "roomex bench rooms: " << jobs.size() << " maps from " << a.dir << ", config "
+            << (config.empty() ? std::string("(code defaults)") : config) << "\n"
+            << std::flush;
+  std::vector<Row> rows;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    Row row;
+    row.job = jobs[i];
+    std::cout << "[" << i + 1 << "/" << jobs.size() << "] " << row.job.name << " ("
+              << row.job.variant << "): exploring " << row.job.map_png.string() << "\n"
+              << std::flush;
+    const auto t_map = std::chrono::steady_clock::now();
+    try {
+      RunOne(a, config, figures_dir, runs_dir, &row);
+    } catch (const std::exception& e) {
+      row.status = "error";
+      row.error = e.what();
+      row.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_map).count();
+      std::cerr << "roomex bench rooms: " << row.job.Key() << ": error: " << e.what() << "\n";
+    }
+    if (row.status != "error") std::cout << "  " << TableRow(row) << "\n" << std::flush;
+    rows.push_back(std::move(row));
+  }
+
+  Json j;
+  j["benchmark"] = "rooms";
+  j["dir"] = a.dir;
+  j["config"] = config;
+  if (a.max_scans) j["max_scans"] = *a.max_scans;
+  j["scoring"] =
+      "Bormann et al. 2016 / ROSE2: each detected room is matched to the ground-truth room it "
+      "overlaps most (precision = overlap / detected area), each ground-truth room to the "
+      "detected room it overlaps most (recall = overlap / true area, IoU with that room); "
+      "room means and pixel-pooled sums; pixels counted only where the plain map is free "
+      "(> 250); ground-truth regions of <= 100 px dropped";
+  j["min_gt_pixels"] = kMinGtPixels;
+  Json maps = Json::array();
+  for (const Row& r : rows) maps.push_back(RowJson(r));
+  j["maps"] = maps;
+  j["mean"] = MeanJson(rows, "mean", [](const Row&) { return true; });
+  Json by_variant;
+  for (const char* v : {"plain", "furnitures"}) {
+    const std::string variant = v;
+    const Json m = MeanJson(rows, "mean", [&](const Row& r) { return r.job.variant == variant; });
+    if (m["maps"].get<int>() > 0) by_variant[variant] = m;
+  }
+  j["mean_by_variant"] = by_variant;
+  io::WriteFileAtomic(out.string(), j.dump(2) + "\n");
+
+  std::cout << "\n" << TableHeader() << "\n";
+  int errors = 0;
+  for (const Row& r : rows) {
+    if (r.status == "error") {
+      ++errors;
+      std::cout << r.job.name << " " << r.job.variant << ": error: " << r.error << "\n";
+    } else {
+      std::cout << TableRow(r) << "\n";
+    }
+  }
+  for (const auto& [variant, m] : by_variant.items()) std::cout << MeanRow(m, variant) << "\n";
+  if (by_variant.size() > 1) std::cout << MeanRow(j["mean"], "all") << "\n";
+  std::cout << "\nresults: " << out.string() << "\nfigures: " << figures_dir.string() << "/\n"
+            << "total "
+            << Fmt("%.0f",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count())
+            << " s\n";
+  if (errors) {
+    std::cerr << "roomex bench rooms: " << errors << " of " << rows.size() << " maps failed\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int BenchRooms(int argc, char** argv) {
+  for (int i = 3; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+  }
+  BenchArgs a;
+  try {
+    a = Parse(argc, argv);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "roomex bench rooms: " << e.what() << "\n\n" << kUsage;
+    return 2;
+  }
+  try {
+    return Run(a);
+  } catch (const std::exception& e) {
+    std::cerr << "roomex bench rooms: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace roomex::app

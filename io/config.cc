@@ -327,6 +327,7 @@ void ReadFields(StrictMapReader& r, RoomsOptions* o) {
   ROOMEX_CONFIG_FIELD(r, o, max_outside_m);
   ROOMEX_CONFIG_FIELD(r, o, join_m);
   ROOMEX_CONFIG_FIELD(r, o, split_m);
+  ROOMEX_CONFIG_FIELD(r, o, min_explored_fraction);
 }
 
 void ReadFields(StrictMapReader& r, ExploreOptions* o) {

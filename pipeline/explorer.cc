@@ -112,8 +112,14 @@ Decision Explorer::ProcessScan(const Scan& scan) {
   std::vector<Room> found;
   if (options_.explore.mode == ExploreMode::kRooms) {
     for (const LineSegment& l : vectorize_.Run(slice.room_band).lines) walls_.Add(l.seg);
+    // A loop is a room only where the robot has seen free space: this rejects loops
+    // around the inside of a thick wall.
+    auto explored_inside = [this](const Ring2& loop) {
+      return ep_.IntersectionAreaM2(loop) >=
+             options_.rooms.min_explored_fraction * std::abs(SignedArea(loop));
+    };
     Room room;
-    while (room_detector_.Detect(walls_.lines(), rooms_, &room)) {
+    while (room_detector_.Detect(walls_.lines(), rooms_, &room, explored_inside)) {
       room.id = static_cast<int>(rooms_.size());
       room.detected_at_scan = scan.id;
       rooms_.push_back(room);

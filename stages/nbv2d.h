@@ -27,7 +27,7 @@ struct Nbv2dOptions {
   double closed_probe_m = 0.3;
   // When no spot in front of the edge can be reached (a thin wedge of explored space seen
   // through a door), the reachable cell nearest to it within this radius stands in.
-  double fallback_radius_m = 1.5;
+  double fallback_radius_m = 4.0;
   double min_open_fraction = 0.3;
   void Validate() const;
 };

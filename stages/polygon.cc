@@ -341,6 +341,23 @@ bool ExplorationPolygon::Contains(const Vec2& p) const {
   return impl_->set.oriented_side(K::Point_2(p.x(), p.y())) == CGAL::ON_POSITIVE_SIDE;
 }
 
+double ExplorationPolygon::IntersectionAreaM2(const Ring2& ring) const {
+  if (!CheckRing(ring, 1e-9).ok()) return 0.0;
+  CgalPolygon poly;
+  for (const Vec2& v : ring) poly.push_back(K::Point_2(v.x(), v.y()));
+  if (poly.orientation() == CGAL::CLOCKWISE) poly.reverse_orientation();
+  CgalPolygonSet s = impl_->set;
+  s.intersection(poly);
+  std::vector<CgalPolygonWithHoles> pwhs;
+  s.polygons_with_holes(std::back_inserter(pwhs));
+  double area = 0.0;
+  for (const auto& pwh : pwhs) {
+    area += CGAL::to_double(pwh.outer_boundary().area());
+    for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) area += CGAL::to_double(h->area());
+  }
+  return area;
+}
+
 std::vector<JumpEdge> ExplorationPolygon::JumpEdges() const {
   std::vector<JumpEdge> out;
   auto collect_ring = [&](const Ring2& ring) {

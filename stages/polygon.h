@@ -75,6 +75,8 @@ class ExplorationPolygon {
   // Every boundary edge of EP with its kind (for figures).
   std::vector<std::pair<Segment2, EdgeKind>> BoundaryEdges() const;
   bool Contains(const Vec2& p) const;
+  // Area of EP ∩ ring (the ring must pass CheckRing; 0 otherwise).
+  double IntersectionAreaM2(const Ring2& ring) const;
   int num_real_edges() const;
 
  private:

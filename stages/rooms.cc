@@ -42,6 +42,8 @@ void RoomsOptions::Validate() const {
   req(max_outside_m >= 0.0, "max_outside_m", "must be >= 0");
   req(join_m >= 0.0 && join_m < doorway_m, "join_m", "must be in [0, doorway_m)");
   req(split_m >= 0.0, "split_m", "must be >= 0");
+  req(min_explored_fraction >= 0.0 && min_explored_fraction <= 1.0, "min_explored_fraction",
+      "must be in [0, 1]");
   req(max_known_overlap > 0.0 && max_known_overlap <= 1.0, "max_known_overlap",
       "must be in (0, 1]");
 }
@@ -63,7 +65,7 @@ RoomDetector::RoomDetector(const RoomsOptions& options) : options_(options) {
 }
 
 bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<Room>& known,
-                          Room* room) const {
+                          Room* room, const LoopFilter& accept) const {
   // Canonical order: the result must not depend on the order A arrives in.
   // Split lines at T-junctions (another line ends against their middle), so that a
   // wall running past several rooms can bound each of them.
@@ -215,7 +217,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
               if (inter > options_.max_known_overlap * std::min(area, k.area_m2)) is_known = true;
             }
           }
-          if (area > options_.min_area_m2 && !is_known) {
+          if (area > options_.min_area_m2 && !is_known && (!accept || accept(clean))) {
             room->polygon = clean;
             room->area_m2 = area;
             room->bbox = Eigen::AlignedBox2d();

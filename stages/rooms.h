@@ -2,6 +2,7 @@
 // high band, adjacent when their nearest endpoints are closer than the doorway length.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,9 @@ struct RoomsOptions {
   double max_known_overlap = 0.5;  // a loop covering more of a known room is not new
   double max_turn_deg = 150.0;   // the walk never turns back sharper than this
   double max_outside_m = 0.06;   // next line may start this far behind the current wall
-  double join_m = 0.15;          // ends closer than this touch (corner or T-junction)
-  double split_m = 0.2;          // a line ending this close to another's middle splits it
+  double join_m = 0.35;          // ends closer than this touch (corner or T-junction)
+  double split_m = 0.35;         // a line ending this close to another's middle splits it
+  double min_explored_fraction = 0.5;  // of a room's area inside the exploration polygon
   void Validate() const;
 };
 
@@ -40,7 +42,11 @@ class RoomDetector {
   // of A does not matter: lines are taken in a canonical order. Lines are split where
   // another line ends against their middle; pieces on a known room's boundary are not
   // used again. Returns false if none.
-  bool Detect(const std::vector<Segment2>& A, const std::vector<Room>& known, Room* room) const;
+  // `accept`, if given, can veto a closed loop (e.g. one around the inside of a thick
+  // wall, where nothing was ever explored); a vetoed loop is treated like one too small.
+  using LoopFilter = std::function<bool(const Ring2& polygon)>;
+  bool Detect(const std::vector<Segment2>& A, const std::vector<Room>& known, Room* room,
+              const LoopFilter& accept = nullptr) const;
   // Detect repeatedly until no new room is found (offline use and tests).
   std::vector<Room> DetectAll(const std::vector<Segment2>& A) const;
 

@@ -138,7 +138,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     const bool done = d.kind == Decision::Kind::kExplorationDone;
     folder.AppendDecision(d, pose, done ? "done" : "arrived");
     const bool rooms_mode = options.explore.mode == ExploreMode::kRooms;
-    if (rooms_mode && (!d.new_rooms.empty() || done || i == 0)) {
+    if (rooms_mode) {
       // figures/rooms.svg: the rooms found so far over the explored map (paper Fig. 4).
       io::ExplorationFigure fig;
       char title[160];
@@ -174,6 +174,10 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     }
     report.explored_area_m2 = d.explored_area_m2;
     report.jump_edges_left = d.open_jump_edges;
+    report.frontiers_unreached = 0;
+    for (const Candidate& c : d.nbv2d.candidates)
+      report.frontiers_unreached += c.status == Candidate::Status::kBlocked ||
+                                    c.status == Candidate::Status::kUnreachable;
     if (!args.quiet) {
       progress << "[scan " << std::setw(3) << i + 1 << "/" << options.explore.max_scans << "] "
                << std::fixed << std::setprecision(1) << "explored " << std::setw(6)
@@ -203,7 +207,12 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   folder.WriteReport(report);
   if (!args.quiet)
-    progress << "status " << report.status << ": " << report.scans << " scans, path "
+    progress << "status " << report.status
+             << (report.frontiers_unreached
+                     ? " (" + std::to_string(report.frontiers_unreached) +
+                           " frontiers could not be reached)"
+                     : std::string())
+             << ": " << report.scans << " scans, path "
              << std::setprecision(1) << report.path_length_m << " m, explored "
              << report.explored_area_m2 << " of " << report.reachable_free_area_m2 << " m^2 ("
              << std::lround(100.0 * report.explored_area_m2 /

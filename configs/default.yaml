@@ -29,11 +29,11 @@ sensor: scanner360
 # polygon:
 
 # grid: occupancy grid of the explored map for path planning.
-#   resolution_m, robot_radius_m, margin_m
+#   resolution_m, robot_radius_m, margin_m, clearance_tolerance_m
 # grid:
 
 # plan: shortest paths on the grid.
-#   start_snap_m
+#   start_snap_m, unknown_is_free
 # plan:
 
 # nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.

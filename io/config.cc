@@ -300,9 +300,13 @@ void ReadFields(StrictMapReader& r, GridOptions* o) {
   ROOMEX_CONFIG_FIELD(r, o, resolution_m);
   ROOMEX_CONFIG_FIELD(r, o, robot_radius_m);
   ROOMEX_CONFIG_FIELD(r, o, margin_m);
+  ROOMEX_CONFIG_FIELD(r, o, clearance_tolerance_m);
 }
 
-void ReadFields(StrictMapReader& r, PlanOptions* o) { ROOMEX_CONFIG_FIELD(r, o, start_snap_m); }
+void ReadFields(StrictMapReader& r, PlanOptions* o) {
+  ROOMEX_CONFIG_FIELD(r, o, start_snap_m);
+  ROOMEX_CONFIG_FIELD(r, o, unknown_is_free);
+}
 
 void ReadFields(StrictMapReader& r, Nbv2dOptions* o) {
   ROOMEX_CONFIG_FIELD(r, o, candidate_distance_m);

@@ -166,6 +166,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
       r.reachable_free_area_m2 > 0 ? r.explored_area_m2 / r.reachable_free_area_m2 : 0.0;
   j["unreachable_goals"] = r.unreachable_goals;
   j["jump_edges_left"] = r.jump_edges_left;
+  j["frontiers_unreached"] = r.frontiers_unreached;
   j["wall_time_s"] = r.wall_time_s;
   json timing = json::object();
   for (const auto& [stage, s] : SummarizeTimes(r.times_per_scan))

@@ -35,7 +35,8 @@ struct RunReport {
   double explored_area_m2 = 0.0;
   double reachable_free_area_m2 = 0.0;  // from the true world (simulation)
   int unreachable_goals = 0;
-  int jump_edges_left = 0;            // jump edges longer than Δr when it ended
+  int jump_edges_left = 0;            // open frontiers (jump edges > Δr) when it ended
+  int frontiers_unreached = 0;        // of those, ones whose candidate was blocked or unreachable
   double wall_time_s = 0.0;
   std::vector<StageTimes> times_per_scan;
   std::vector<Room> rooms;            // detected rooms (rooms mode)

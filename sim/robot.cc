@@ -25,6 +25,7 @@ GridOptions CollisionGridOptions(const RobotOptions& o) {
   g.resolution_m = o.resolution_m;
   g.robot_radius_m = o.radius_m;
   g.margin_m = 1.0;
+  g.clearance_tolerance_m = 0.0;  // the true world is exact: the full radius is kept
   return g;
 }
 }  // namespace

@@ -50,6 +50,8 @@ void GridOptions::Validate() const {
   Require(resolution_m >= 0.005 && resolution_m <= 1.0, "resolution_m", "must be in [0.005, 1]");
   Require(robot_radius_m >= 0.0 && robot_radius_m < 5.0, "robot_radius_m", "must be in [0, 5)");
   Require(margin_m >= 0.0, "margin_m", "must be >= 0");
+  Require(clearance_tolerance_m >= 0.0 && clearance_tolerance_m < 1.0, "clearance_tolerance_m",
+          "must be in [0, 1)");
 }
 
 OccupancyGrid::OccupancyGrid(const GridOptions& options) : options_(options) {
@@ -127,6 +129,10 @@ void OccupancyGrid::EnsureContains(const Vec2& lo, const Vec2& hi) {
   clearance_m_.clear();
 }
 
+double OccupancyGrid::RequiredClearanceM() const {
+  return std::max(0.0, options_.robot_radius_m - options_.clearance_tolerance_m);
+}
+
 void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
   Eigen::AlignedBox2d box;
   for (const auto& r : rings)
@@ -189,11 +195,13 @@ void OccupancyGrid::UpdateTraversable(bool require_explored) {
   clearance_m_.resize(cells);
   traversable_.assign(cells, 0);
   const double res = options_.resolution_m;
+  const double needed = RequiredClearanceM();
   for (std::size_t i = 0; i < cells; ++i) {
     clearance_m_[i] = sq[i] >= 0.5 * kFar ? std::numeric_limits<float>::infinity()
                                           : static_cast<float>(std::sqrt(sq[i]) * res);
     const bool known = !require_explored || (flags_[i] & kExplored);
-    traversable_[i] = known && !(flags_[i] & kOccupied) && clearance_m_[i] > options_.robot_radius_m;
+    traversable_[i] = known && !(flags_[i] & kOccupied) &&
+                      clearance_m_[i] > needed;
   }
 }
 

@@ -14,6 +14,10 @@ struct GridOptions {
   double resolution_m = 0.05;   // cell edge
   double robot_radius_m = 0.3;  // obstacles are inflated by this for planning
   double margin_m = 2.0;        // extra space added whenever the grid grows
+  // Obstacle cells are up to half a cell (plus range noise) off the true surface, so a
+  // passage the robot just drove through can look too narrow by a cell: traversable
+  // cells need a clearance above robot_radius_m minus this.
+  double clearance_tolerance_m = 0.0;
   void Validate() const;
 };
 
@@ -43,6 +47,8 @@ class OccupancyGrid {
   bool Occupied(const CellIndex& c) const;
   bool Explored(const CellIndex& c) const;
   double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
+  // Clearance a traversable cell needs: the robot radius less the tolerance.
+  double RequiredClearanceM() const;
 
   CellIndex ToCell(const Vec2& p_world) const;
   Vec2 ToWorld(const CellIndex& c) const;  // cell centre

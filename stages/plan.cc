@@ -34,12 +34,21 @@ bool SnapToTraversable(const OccupancyGrid& g, const Vec2& p, double snap_m, Cel
 }
 
 // Every cell on the straight line between two cells is traversable.
-bool LineOfSight(const OccupancyGrid& g, const Vec2& a, const Vec2& b) {
+bool Passable(const OccupancyGrid& g, const CellIndex& c, const PlanOptions& o);
+
+bool LineOfSight(const OccupancyGrid& g, const Vec2& a, const Vec2& b, const PlanOptions& o) {
   const double len = (b - a).norm();
   const int steps = static_cast<int>(std::ceil(len / (0.25 * g.resolution_m()))) + 1;
   for (int i = 0; i <= steps; ++i)
-    if (!g.Traversable(g.ToCell(a + (b - a) * (static_cast<double>(i) / steps)))) return false;
+    if (!Passable(g, g.ToCell(a + (b - a) * (static_cast<double>(i) / steps)), o)) return false;
   return true;
+}
+
+// A cell a path may cross.
+bool Passable(const OccupancyGrid& g, const CellIndex& c, const PlanOptions& o) {
+  if (g.Traversable(c)) return true;
+  return o.unknown_is_free && g.Inside(c) && !g.Explored(c) && !g.Occupied(c) &&
+         g.DistanceToObstacleM(c) > g.RequiredClearanceM();
 }
 
 struct QueueItem {
@@ -99,7 +108,7 @@ PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
     const CellIndex c{static_cast<int>(i % w), static_cast<int>(i / w)};
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
-      if (!g.Traversable(n)) continue;
+      if (!Passable(g, n, options)) continue;
       const std::size_t ni = g.Index(n);
       const double nc = cost[i] + kCost[d];
       if (nc < cost[ni]) {
@@ -126,7 +135,7 @@ PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
   std::size_t anchor = 0;
   while (anchor + 1 < cells_path.size()) {
     std::size_t far = anchor + 1;
-    while (far + 1 < cells_path.size() && LineOfSight(g, cells_path[anchor], cells_path[far + 1]))
+    while (far + 1 < cells_path.size() && LineOfSight(g, cells_path[anchor], cells_path[far + 1], options))
       ++far;
     res.path_world.push_back(cells_path[far]);
     anchor = far;
@@ -157,7 +166,7 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
     const CellIndex c{static_cast<int>(top.idx % w), static_cast<int>(top.idx / w)};
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
-      if (!g.Traversable(n)) continue;
+      if (!Passable(g, n, options)) continue;
       const std::size_t ni = g.Index(n);
       const float nd = static_cast<float>(top.f + kCost[d] * res);
       if (nd < dist_m_[ni]) {

@@ -22,6 +22,11 @@ struct PlanResult {
 // search then starts from the nearest traversable cell within `start_snap_m`.
 struct PlanOptions {
   double start_snap_m = 0.3;
+  // Optimistic planning: paths may cross cells not yet explored (unless near an
+  // observed obstacle), as frontier planners do; the goal itself must be traversable.
+  // Off by default: on the IPA maps it sent the robot into pockets it then could not
+  // plan out of, and lowered room recall on the furnished maps (see the closing notes).
+  bool unknown_is_free = false;
   void Validate() const;
 };
 

@@ -48,25 +48,54 @@ TEST(GridTest, MarksTheInsideOfAPolygonExplored) {
 
 TEST(PlanTest, GoesAroundAWall) {
   const OccupancyGrid g = WalledGrid(4.0);
-  const PlanResult r = PlanPath(g, {2, 1}, {8, 1});
+  PlanOptions known_only;  // through explored cells only: round the wall's top end
+  known_only.unknown_is_free = false;
+  const PlanResult r = PlanPath(g, {2, 1}, {8, 1}, known_only);
   ASSERT_EQ(r.status, PlanStatus::kOk);
   // Around the wall's end (5, 4) with 0.3 m clearance: at least the two straight legs.
   const double lower = (Vec2(5, 4.3) - Vec2(2, 1)).norm() + (Vec2(8, 1) - Vec2(5, 4.3)).norm();
   EXPECT_GT(r.length_m, lower - 0.05);
   EXPECT_LT(r.length_m, lower * 1.1);
   for (const Vec2& p : r.path_world) EXPECT_TRUE(g.Traversable(g.ToCell(p)) || p == Vec2(2, 1));
-  const DistanceField df(g, {2, 1});
+  const DistanceField df(g, {2, 1}, known_only);
   EXPECT_NEAR(df.DistanceM({8, 1}), r.length_m, 0.1 * r.length_m);
 }
 
 TEST(PlanTest, ReportsAClosedWallAndBlockedGoals) {
   const OccupancyGrid g = WalledGrid(6.0);
-  EXPECT_EQ(PlanPath(g, {2, 1}, {8, 1}).status, PlanStatus::kNoPath);
-  EXPECT_EQ(PlanPath(g, {2, 1}, {5.0, 1}).status, PlanStatus::kGoalBlocked);
-  EXPECT_EQ(PlanPath(g, {5.0, 1}, {8, 1}).status, PlanStatus::kStartBlocked);
-  const DistanceField df(g, {2, 1});
+  PlanOptions known_only;
+  known_only.unknown_is_free = false;
+  EXPECT_EQ(PlanPath(g, {2, 1}, {8, 1}, known_only).status, PlanStatus::kNoPath);
+  EXPECT_EQ(PlanPath(g, {2, 1}, {5.0, 1}, known_only).status, PlanStatus::kGoalBlocked);
+  EXPECT_EQ(PlanPath(g, {5.0, 1}, {8, 1}, known_only).status, PlanStatus::kStartBlocked);
+  const DistanceField df(g, {2, 1}, known_only);
   EXPECT_TRUE(std::isinf(df.DistanceM({8, 1})));
   EXPECT_NEAR(df.DistanceM({2, 4}), 3.0, 0.1);
+}
+
+TEST(PlanTest, OptimisticPlanningCrossesUnexploredSpaceButNotObstacles) {
+  // The wall closes the explored area [0,10]x[0,6], but around its ends (y < 0, y > 6)
+  // nothing was seen: an optimistic path goes round through the unexplored margin.
+  const OccupancyGrid g = WalledGrid(6.0);
+  PlanOptions optimistic;
+  optimistic.unknown_is_free = true;
+  const PlanResult r = PlanPath(g, {2, 1}, {8, 1}, optimistic);
+  ASSERT_EQ(r.status, PlanStatus::kOk);
+  bool left_explored = false;
+  for (const Vec2& p : r.path_world) left_explored |= p.y() < 0.0 || p.y() > 6.0;
+  EXPECT_TRUE(left_explored);
+  const double lower = 2 * std::hypot(3.0, 1.3);  // round the wall's end at (5, -0.3)
+  EXPECT_GT(r.length_m, lower - 0.05);
+  // Never through the wall or closer to it than the robot's radius.
+  for (std::size_t i = 1; i < r.path_world.size(); ++i)
+    for (int k = 0; k <= 20; ++k) {
+      const Vec2 p = r.path_world[i - 1] + (r.path_world[i] - r.path_world[i - 1]) * (k / 20.0);
+      EXPECT_GT(g.DistanceToObstacleM(g.ToCell(p)), 0.25) << p.transpose();
+    }
+  // The goal itself must be explored and free.
+  EXPECT_EQ(PlanPath(g, {2, 1}, {8, 7}, optimistic).status, PlanStatus::kGoalBlocked);
+  // Known cells only (the default): the wall closes the way.
+  EXPECT_EQ(PlanPath(g, {2, 1}, {8, 1}).status, PlanStatus::kNoPath);
 }
 
 }  // namespace

@@ -9,6 +9,10 @@ function(roomex_target_settings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
   if(ROOMEX_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    # Eigen stops trusting malloc's alignment under ASan and switches to its own aligned
+    # allocator, while Debian's PCL was built without ASan: a cloud allocated inside
+    # libpcl_io and freed here would then be freed the wrong way. Keep the library's ABI.
+    target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -66,25 +66,9 @@ struct BenchArgs {
   bool quiet = false;
 };
 
-// A path as given, or else relative to the source tree (as `roomex explore` does).
-std::string Resolve(const std::string& path) {
-  if (path.empty() || fs::exists(path)) return path;
-  const fs::path alt = fs::path(ROOMEX_SOURCE_DIR) / path;
-  return fs::exists(alt) ? alt.string() : path;
-}
-
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-bool ParseInt(const std::string& s, long lo, long hi, long* out) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (errno || end == s.c_str() || *end != '\0' || v < lo || v > hi) return false;
-  *out = v;
-  return true;
 }
 
 BenchArgs Parse(int argc, char** argv) {

@@ -27,12 +27,15 @@ namespace {
 #define ROOMEX_SOURCE_DIR "."
 #endif
 
-// A path as given, or else relative to the source tree (so the program runs from anywhere).
+}  // namespace
+
 std::string Resolve(const std::string& path) {
   if (path.empty() || fs::exists(path)) return path;
   const fs::path alt = fs::path(ROOMEX_SOURCE_DIR) / path;
   return fs::exists(alt) ? alt.string() : path;
 }
+
+namespace {
 
 // Grey boxes of the true world at scanner height: occupied cells merged into row runs.
 std::vector<Eigen::AlignedBox2d> ContextBoxes(const sim::World& world, double z_m) {
@@ -74,6 +77,15 @@ double TotalMs(const StageTimes& t) {
   return s;
 }
 }  // namespace
+
+bool ParseInt(const std::string& s, long lo, long hi, long* out) {
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (errno || end == s.c_str() || *end != '\0' || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -241,14 +253,6 @@ const char* kUsage =
     "            (NAME.png with NAME_gt_segmentation.png; see --help of the command)\n"
     "  help      this text\n";
 
-bool ParseInt(const std::string& s, long lo, long hi, long* out) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (errno || end == s.c_str() || *end != '\0' || v < lo || v > hi) return false;
-  *out = v;
-  return true;
-}
 
 int Explore(int argc, char** argv) {
   ExploreArgs a;

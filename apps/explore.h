@@ -33,6 +33,11 @@ struct ExploreOutcome {
 // go to `progress`. Throws std::runtime_error (or io::ConfigError) on bad input.
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress);
 
+// A path as given, or else relative to the source tree (so the program runs from anywhere).
+std::string Resolve(const std::string& path);
+// A whole number in [lo, hi], the whole string; false otherwise.
+bool ParseInt(const std::string& s, long lo, long hi, long* out);
+
 // The command line; returns the exit code.
 int Main(int argc, char** argv);
 

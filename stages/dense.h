@@ -14,6 +14,12 @@ namespace roomex {
 
 struct DenseOptions {
   double voxel_size_m = 0.02;  // voxel-filter edge of the dense cloud
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("voxel_size_m", voxel_size_m);
+  }
   void Validate() const;       // throws std::invalid_argument naming the field
 };
 

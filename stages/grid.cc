@@ -1,5 +1,7 @@
 #include "stages/grid.h"
 
+#include "stages/types.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -8,10 +10,6 @@
 
 namespace roomex {
 namespace {
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("grid.") + field + ": " + what);
-}
-
 // Squared Euclidean distance transform of one row or column (Felzenszwalb and
 // Huttenlocher 2012). `f` holds 0 at obstacles and kFar elsewhere.
 constexpr double kFar = 1e18;
@@ -47,10 +45,10 @@ void Edt1d(const std::vector<double>& f, int n, std::vector<double>* d, std::vec
 }  // namespace
 
 void GridOptions::Validate() const {
-  Require(resolution_m >= 0.005 && resolution_m <= 1.0, "resolution_m", "must be in [0.005, 1]");
-  Require(robot_radius_m >= 0.0 && robot_radius_m < 5.0, "robot_radius_m", "must be in [0, 5)");
-  Require(margin_m >= 0.0, "margin_m", "must be >= 0");
-  Require(clearance_tolerance_m >= 0.0 && clearance_tolerance_m < 1.0, "clearance_tolerance_m",
+  RequireOption(resolution_m >= 0.005 && resolution_m <= 1.0, "grid.resolution_m", "must be in [0.005, 1]");
+  RequireOption(robot_radius_m >= 0.0 && robot_radius_m < 5.0, "grid.robot_radius_m", "must be in [0, 5)");
+  RequireOption(margin_m >= 0.0, "grid.margin_m", "must be >= 0");
+  RequireOption(clearance_tolerance_m >= 0.0 && clearance_tolerance_m < 1.0, "grid.clearance_tolerance_m",
           "must be in [0, 1)");
 }
 

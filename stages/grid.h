@@ -18,6 +18,15 @@ struct GridOptions {
   // passage the robot just drove through can look too narrow by a cell: traversable
   // cells need a clearance above robot_radius_m minus this.
   double clearance_tolerance_m = 0.0;
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("resolution_m", resolution_m);
+    v("robot_radius_m", robot_radius_m);
+    v("margin_m", margin_m);
+    v("clearance_tolerance_m", clearance_tolerance_m);
+  }
   void Validate() const;
 };
 

@@ -1,5 +1,7 @@
 #include "stages/nbv2d.h"
 
+#include "stages/types.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -8,9 +10,6 @@
 
 namespace roomex {
 namespace {
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("nbv2d.") + field + ": " + what);
-}
 bool Near(const Vec2& p, const std::vector<Vec2>& places, double r) {
   for (const Vec2& q : places)
     if ((p - q).norm() < r) return true;
@@ -39,16 +38,16 @@ const char* ToString(Candidate::Status s) {
 }
 
 void Nbv2dOptions::Validate() const {
-  Require(candidate_distance_m > 0.0, "candidate_distance_m", "must be > 0");
-  Require(search_step_m > 0.0, "search_step_m", "must be > 0");
-  Require(search_max_m >= 0.0, "search_max_m", "must be >= 0");
-  Require(k1 >= 0.0, "k1", "must be >= 0 (0 = sensor max range)");
-  Require(k2 >= 0.0, "k2", "must be >= 0 (0 = 1/N)");
-  Require(visited_radius_m >= 0.0, "visited_radius_m", "must be >= 0");
-  Require(min_path_m > 0.0, "min_path_m", "must be > 0");
-  Require(closed_probe_m > 0.0, "closed_probe_m", "must be > 0");
-  Require(fallback_radius_m >= 0.0, "fallback_radius_m", "must be >= 0");
-  Require(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "min_open_fraction",
+  RequireOption(candidate_distance_m > 0.0, "nbv2d.candidate_distance_m", "must be > 0");
+  RequireOption(search_step_m > 0.0, "nbv2d.search_step_m", "must be > 0");
+  RequireOption(search_max_m >= 0.0, "nbv2d.search_max_m", "must be >= 0");
+  RequireOption(k1 >= 0.0, "nbv2d.k1", "must be >= 0 (0 = sensor max range)");
+  RequireOption(k2 >= 0.0, "nbv2d.k2", "must be >= 0 (0 = 1/N)");
+  RequireOption(visited_radius_m >= 0.0, "nbv2d.visited_radius_m", "must be >= 0");
+  RequireOption(min_path_m > 0.0, "nbv2d.min_path_m", "must be > 0");
+  RequireOption(closed_probe_m > 0.0, "nbv2d.closed_probe_m", "must be > 0");
+  RequireOption(fallback_radius_m >= 0.0, "nbv2d.fallback_radius_m", "must be >= 0");
+  RequireOption(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "nbv2d.min_open_fraction",
           "must be in [0, 1]");
 }
 

@@ -29,6 +29,21 @@ struct Nbv2dOptions {
   // through a door), the reachable cell nearest to it within this radius stands in.
   double fallback_radius_m = 4.0;
   double min_open_fraction = 0.3;
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("candidate_distance_m", candidate_distance_m);
+    v("search_step_m", search_step_m);
+    v("search_max_m", search_max_m);
+    v("k1", k1);
+    v("k2", k2);
+    v("visited_radius_m", visited_radius_m);
+    v("min_path_m", min_path_m);
+    v("closed_probe_m", closed_probe_m);
+    v("min_open_fraction", min_open_fraction);
+    v("fallback_radius_m", fallback_radius_m);
+  }
   void Validate() const;
 };
 

@@ -18,6 +18,16 @@ const char* ToString(Candidate3d::Status s) {
   return "?";
 }
 
+const char* ToString(Nbv3dResult::Outcome o) {
+  switch (o) {
+    case Nbv3dResult::Outcome::kView: return "view";
+    case Nbv3dResult::Outcome::kBelowVmin: return "below_v_min";
+    case Nbv3dResult::Outcome::kNoCandidate: return "no_candidate";
+    case Nbv3dResult::Outcome::kNoScannerLayer: return "no_scanner_layer";
+  }
+  return "?";
+}
+
 void Nbv3dOptions::Validate() const {
   if (min_visible_voxels < 0)
     throw std::invalid_argument("nbv3d.min_visible_voxels: must be >= 0");
@@ -137,6 +147,7 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
   const int layer = model.Layer(sensor_.mount_height_m);
   if (layer < 0 || layer >= dims.z()) {
     out.room_done = true;
+    out.outcome = Nbv3dResult::Outcome::kNoScannerLayer;
     return out;
   }
   const int stride =
@@ -213,9 +224,15 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
          c.path_m < out.candidates[out.best].path_m))
       out.best = static_cast<int>(i);
   }
-  if (out.best < 0 || out.candidates[out.best].visible < options_.min_visible_voxels) {
+  out.best_visible = out.best >= 0 ? out.candidates[out.best].visible : 0;
+  if (out.best < 0) {
     out.room_done = true;
+    out.outcome = Nbv3dResult::Outcome::kNoCandidate;
+  } else if (out.best_visible < options_.min_visible_voxels) {
+    out.room_done = true;
+    out.outcome = Nbv3dResult::Outcome::kBelowVmin;
   } else {
+    out.outcome = Nbv3dResult::Outcome::kView;
     const Candidate3d& b = out.candidates[out.best];
     for (const VoxelIndex& f : out.frontier_voxels)
       if (Visible(model, b.sensor_world, b.yaw_rad, f)) out.seen_by_best.push_back(f);

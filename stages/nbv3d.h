@@ -22,6 +22,17 @@ struct Nbv3dOptions {
   int headings = 8;                 // headings tried when the sensor sees < 360 degrees
   double revisit_radius_m = 0.3;    // candidates this close to a scan position are spent
   int threads = 2;                  // worker threads for scoring
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("min_visible_voxels", min_visible_voxels);
+    v("candidate_step_m", candidate_step_m);
+    v("max_view_range_m", max_view_range_m);
+    v("headings", headings);
+    v("revisit_radius_m", revisit_radius_m);
+    v("threads", threads);
+  }
   void Validate() const;            // throws std::invalid_argument naming the field
 };
 
@@ -37,6 +48,15 @@ struct Candidate3d {
 const char* ToString(Candidate3d::Status s);
 
 struct Nbv3dResult {
+  // Why the 3D planner answered as it did: a view to take, or why the room is done.
+  enum class Outcome {
+    kView,            // the best candidate sees at least V_min voxels: go there
+    kBelowVmin,       // the best candidate sees fewer than V_min (best_visible says how many)
+    kNoCandidate,     // no candidate passed the checks (PP = 0)
+    kNoScannerLayer,  // the room's box holds no layer at the scanner's height
+  };
+  Outcome outcome = Outcome::kNoCandidate;
+  int best_visible = 0;         // frontier voxels the best candidate sees (0 without one)
   int unseen = 0;               // U: unseen voxels of the footprint
   int frontier = 0;             // unseen voxels of the footprint with an empty neighbour
   int potential_positions = 0;  // PP: candidates that passed every check
@@ -45,10 +65,12 @@ struct Nbv3dResult {
   int rejected_unreachable = 0; // candidates the 2D planner cannot reach
   std::vector<Candidate3d> candidates;  // the PP candidates, in voxel order
   int best = -1;                // index into candidates, -1 if none
-  bool room_done = false;       // best sees fewer than V_min voxels
+  bool room_done = false;       // outcome != kView
   std::vector<VoxelIndex> frontier_voxels;
   std::vector<VoxelIndex> seen_by_best;  // frontier voxels the best candidate sees
 };
+
+const char* ToString(Nbv3dResult::Outcome o);
 
 class Nbv3d {
  public:

@@ -27,6 +27,13 @@ struct PlanOptions {
   // Off by default: on the IPA maps it sent the robot into pockets it then could not
   // plan out of, and lowered room recall on the furnished maps (see the closing notes).
   bool unknown_is_free = false;
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("start_snap_m", start_snap_m);
+    v("unknown_is_free", unknown_is_free);
+  }
   void Validate() const;
 };
 

@@ -1,5 +1,7 @@
 #include "stages/polygon.h"
 
+#include "stages/types.h"
+
 #include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
@@ -17,11 +19,6 @@ using K = CGAL::Exact_predicates_exact_constructions_kernel;
 using CgalPolygon = CGAL::Polygon_2<K>;
 using CgalPolygonWithHoles = CGAL::Polygon_with_holes_2<K>;
 using CgalPolygonSet = CGAL::Polygon_set_2<K>;
-constexpr double kPi = 3.14159265358979323846;
-
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("polygon.") + field + ": " + what);
-}
 
 double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
@@ -126,9 +123,9 @@ std::vector<Segment2> MeasurementPolygon::JumpEdges() const {
 }
 
 void PolygonOptions::Validate() const {
-  Require(corner_join_m >= 0.0 && corner_join_m < 2.0, "corner_join_m", "must be in [0, 2)");
-  Require(min_jump_edge_m > 0.0, "min_jump_edge_m", "must be > 0");
-  Require(min_area_m2 > 0.0, "min_area_m2", "must be > 0");
+  RequireOption(corner_join_m >= 0.0 && corner_join_m < 2.0, "polygon.corner_join_m", "must be in [0, 2)");
+  RequireOption(min_jump_edge_m > 0.0, "polygon.min_jump_edge_m", "must be > 0");
+  RequireOption(min_area_m2 > 0.0, "polygon.min_area_m2", "must be > 0");
 }
 
 double SignedArea(const Ring2& ring) {

@@ -29,6 +29,15 @@ struct PolygonOptions {
   bool keep_unsegmented_points = true;  // see README: never claim space behind a return
   double min_jump_edge_m = 0.6;      // Δr: shorter jump edges of EP are dropped
   double min_area_m2 = 1e-4;         // smaller polygons are degenerate
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("corner_join_m", corner_join_m);
+    v("keep_unsegmented_points", keep_unsegmented_points);
+    v("min_jump_edge_m", min_jump_edge_m);
+    v("min_area_m2", min_area_m2);
+  }
   void Validate() const;
 };
 

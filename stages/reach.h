@@ -18,8 +18,22 @@ struct BodyOptions {
   double width_m = 0.5;            // box extent across the heading
   double height_m = 1.1;           // top of the body above the floor
   double floor_clearance_m = 0.25; // bottom of the body above the floor (floor voxels)
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("shape", shape);
+    v("radius_m", radius_m);
+    v("length_m", length_m);
+    v("width_m", width_m);
+    v("height_m", height_m);
+    v("floor_clearance_m", floor_clearance_m);
+  }
   void Validate() const;           // throws std::invalid_argument naming the field
 };
+inline std::vector<EnumChoice<BodyOptions::Shape>> EnumChoices(BodyOptions::Shape) {
+  return {{"cylinder", BodyOptions::Shape::kCylinder}, {"box", BodyOptions::Shape::kBox}};
+}
 
 class BodyCheck {
  public:

@@ -21,6 +21,21 @@ struct RoomsOptions {
   double join_m = 0.35;          // ends closer than this touch (corner or T-junction)
   double split_m = 0.35;         // a line ending this close to another's middle splits it
   double min_explored_fraction = 0.5;  // of a room's area inside the exploration polygon
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("doorway_m", doorway_m);
+    v("min_area_m2", min_area_m2);
+    v("wall_height_m", wall_height_m);
+    v("min_line_m", min_line_m);
+    v("max_known_overlap", max_known_overlap);
+    v("max_turn_deg", max_turn_deg);
+    v("max_outside_m", max_outside_m);
+    v("join_m", join_m);
+    v("split_m", split_m);
+    v("min_explored_fraction", min_explored_fraction);
+  }
   void Validate() const;
 };
 

@@ -1,13 +1,12 @@
 #include "stages/sensor.h"
 
+#include "stages/types.h"
+
 #include <cmath>
 #include <stdexcept>
 
 namespace roomex {
 namespace {
-void Require(bool ok, const std::string& field, const std::string& what) {
-  if (!ok) throw std::invalid_argument("sensor." + field + ": " + what);
-}
 std::vector<double> Steps(double lo, double hi, double step, bool drop_wrap) {
   std::vector<double> out;
   const int n = static_cast<int>(std::floor((hi - lo) / step + 1e-9)) + 1;
@@ -29,21 +28,19 @@ std::vector<double> SensorOptions::Azimuths() const {
 }
 
 void SensorOptions::Validate() const {
-  Require(mount_height_m > 0.0 && mount_height_m < 10.0, "mount_height_m", "must be in (0, 10)");
-  Require(min_range_m >= 0.0, "min_range_m", "must be >= 0");
-  Require(max_range_m > min_range_m, "max_range_m", "must be > min_range_m");
-  Require(range_noise_sigma_m >= 0.0 && range_noise_sigma_m < 1.0, "range_noise_sigma_m",
+  RequireOption(mount_height_m > 0.0 && mount_height_m < 10.0, "sensor.mount_height_m", "must be in (0, 10)");
+  RequireOption(min_range_m >= 0.0, "sensor.min_range_m", "must be >= 0");
+  RequireOption(max_range_m > min_range_m, "sensor.max_range_m", "must be > min_range_m");
+  RequireOption(range_noise_sigma_m >= 0.0 && range_noise_sigma_m < 1.0, "sensor.range_noise_sigma_m",
           "must be in [0, 1)");
-  Require(azimuth_step_deg > 0.0 && azimuth_step_deg <= 90.0, "azimuth_step_deg",
+  RequireOption(azimuth_step_deg > 0.0 && azimuth_step_deg <= 90.0, "sensor.azimuth_step_deg",
           "must be in (0, 90]");
-  Require(azimuth_max_deg > azimuth_min_deg && azimuth_max_deg - azimuth_min_deg <= 360.0,
-          "azimuth_max_deg", "must be > azimuth_min_deg and span at most 360");
-  Require(elevation_step_deg > 0.0, "elevation_step_deg", "must be > 0");
-  Require(elevation_min_deg >= -90.0 && elevation_max_deg <= 90.0 &&
-              elevation_max_deg >= elevation_min_deg,
-          "elevation_min_deg", "elevations must satisfy -90 <= min <= max <= 90");
+  RequireOption(azimuth_max_deg > azimuth_min_deg && azimuth_max_deg - azimuth_min_deg <= 360.0, "sensor.azimuth_max_deg", "must be > azimuth_min_deg and span at most 360");
+  RequireOption(elevation_step_deg > 0.0, "sensor.elevation_step_deg", "must be > 0");
+  RequireOption(elevation_min_deg >= -90.0 && elevation_max_deg <= 90.0 &&
+              elevation_max_deg >= elevation_min_deg, "sensor.elevation_min_deg", "elevations must satisfy -90 <= min <= max <= 90");
   for (double e : beam_elevations_deg)
-    Require(e >= -90.0 && e <= 90.0, "beam_elevations_deg", "every beam must be in [-90, 90]");
+    RequireOption(e >= -90.0 && e <= 90.0, "sensor.beam_elevations_deg", "every beam must be in [-90, 90]");
 }
 
 }  // namespace roomex

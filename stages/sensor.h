@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "stages/types.h"
+
 namespace roomex {
 
 struct SensorOptions {
@@ -32,7 +34,28 @@ struct SensorOptions {
   // Every azimuth in degrees.
   std::vector<double> Azimuths() const;
   // Throws std::invalid_argument naming the field when a value is out of range.
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("name", name);
+    v("model", model);
+    v("mount_height_m", mount_height_m);
+    v("min_range_m", min_range_m);
+    v("max_range_m", max_range_m);
+    v("range_noise_sigma_m", range_noise_sigma_m);
+    v("azimuth_min_deg", azimuth_min_deg);
+    v("azimuth_max_deg", azimuth_max_deg);
+    v("azimuth_step_deg", azimuth_step_deg);
+    v("beam_elevations_deg", beam_elevations_deg);
+    v("elevation_min_deg", elevation_min_deg);
+    v("elevation_max_deg", elevation_max_deg);
+    v("elevation_step_deg", elevation_step_deg);
+  }
   void Validate() const;
 };
+inline std::vector<EnumChoice<SensorOptions::Model>> EnumChoices(SensorOptions::Model) {
+  return {{"spinning", SensorOptions::Model::kSpinning}, {"pan_tilt", SensorOptions::Model::kPanTilt}};
+}
 
 }  // namespace roomex

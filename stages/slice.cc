@@ -1,5 +1,7 @@
 #include "stages/slice.h"
 
+#include "stages/types.h"
+
 #include <pcl/common/transforms.h>
 #include <pcl/filters/passthrough.h>
 
@@ -10,11 +12,6 @@
 
 namespace roomex {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("slice.") + field + ": " + what);
-}
 
 RangeProfile EmptyProfile(int n, const Vec2& origin) {
   RangeProfile p;
@@ -65,14 +62,14 @@ int RangeProfile::ValidCount() const {
 }
 
 void SliceOptions::Validate() const {
-  Require(num_directions >= 8 && num_directions <= 100000, "num_directions",
+  RequireOption(num_directions >= 8 && num_directions <= 100000, "slice.num_directions",
           "must be in [8, 100000]");
-  Require(half_band_m > 0.0 && half_band_m <= 1.0, "half_band_m", "must be in (0, 1]");
-  Require(room_band_min_m >= 0.0, "room_band_min_m", "must be >= 0");
-  Require(room_band_max_m > room_band_min_m, "room_band_max_m", "must be > room_band_min_m");
-  Require(obstacle_min_m >= 0.0, "obstacle_min_m", "must be >= 0");
-  Require(obstacle_max_m > obstacle_min_m, "obstacle_max_m", "must be > obstacle_min_m");
-  Require(max_range_m > 0.0, "max_range_m", "must be > 0");
+  RequireOption(half_band_m > 0.0 && half_band_m <= 1.0, "slice.half_band_m", "must be in (0, 1]");
+  RequireOption(room_band_min_m >= 0.0, "slice.room_band_min_m", "must be >= 0");
+  RequireOption(room_band_max_m > room_band_min_m, "slice.room_band_max_m", "must be > room_band_min_m");
+  RequireOption(obstacle_min_m >= 0.0, "slice.obstacle_min_m", "must be >= 0");
+  RequireOption(obstacle_max_m > obstacle_min_m, "slice.obstacle_max_m", "must be > obstacle_min_m");
+  RequireOption(max_range_m > 0.0, "slice.max_range_m", "must be > 0");
 }
 
 Slice::Slice(const SliceOptions& options) : options_(options) { options_.Validate(); }

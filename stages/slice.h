@@ -28,6 +28,18 @@ struct SliceOptions {
   double obstacle_min_m = 0.05;      // obstacle band for the occupancy grid, above floor
   double obstacle_max_m = 1.5;       // obstacle band, upper end (robot height)
   double max_range_m = 30.0;         // returns beyond this are ignored
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("num_directions", num_directions);
+    v("half_band_m", half_band_m);
+    v("room_band_min_m", room_band_min_m);
+    v("room_band_max_m", room_band_max_m);
+    v("obstacle_min_m", obstacle_min_m);
+    v("obstacle_max_m", obstacle_max_m);
+    v("max_range_m", max_range_m);
+  }
   void Validate() const;             // throws std::invalid_argument naming the field
 };
 

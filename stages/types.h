@@ -13,6 +13,9 @@
 
 namespace roomex {
 
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kDegToRad = kPi / 180.0;
+
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Vec2 = Eigen::Vector2d;
 
@@ -32,6 +35,10 @@ struct Pose2 {
   Vec2 xy() const { return {x_m, y_m}; }
 };
 
+// The robot's planar pose under a sensor pose: the sensor's x, y and heading (the yaw of
+// its x axis projected on the floor).
+Pose2 RobotPoseOf(const Eigen::Isometry3d& T_world_sensor);
+
 // A straight edge in the world plane; a line segment from `a` to `b`.
 struct Segment2 {
   Vec2 a = Vec2::Zero();
@@ -47,6 +54,18 @@ using Ring2 = std::vector<Vec2>;
 struct PolygonWithHoles2 {
   Ring2 outer;
   std::vector<Ring2> holes;
+};
+
+// Option validation: throws std::invalid_argument("<field>: <what>") unless `ok`. Every
+// Options::Validate() names its fields as "<section>.<field>".
+void RequireOption(bool ok, const std::string& field, const std::string& what);
+
+// The config names of an enum's values: each enum used in an Options struct has a free
+// function `std::vector<EnumChoice<E>> EnumChoices(E)` beside it (found by ADL).
+template <typename E>
+struct EnumChoice {
+  const char* name;
+  E value;
 };
 
 // Result of a stage that can refuse its input.

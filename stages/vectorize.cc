@@ -1,5 +1,7 @@
 #include "stages/vectorize.h"
 
+#include "stages/types.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -9,11 +11,6 @@
 
 namespace roomex {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("vectorize.") + field + ": " + what);
-}
 
 struct Line {
   double rho_m;    // relative to the profile origin
@@ -75,16 +72,16 @@ void FitLinePolar(const std::vector<Vec2>& points, const Vec2& origin, double* r
 }
 
 void VectorizeOptions::Validate() const {
-  Require(delta_rho_m > 0.0 && delta_rho_m < 1.0, "delta_rho_m", "must be in (0, 1)");
-  Require(pixel_m > 0.001 && pixel_m <= 0.5, "pixel_m", "must be in (0.001, 0.5]");
-  Require(hough_theta_deg > 0.0 && hough_theta_deg <= 10.0, "hough_theta_deg",
+  RequireOption(delta_rho_m > 0.0 && delta_rho_m < 1.0, "vectorize.delta_rho_m", "must be in (0, 1)");
+  RequireOption(pixel_m > 0.001 && pixel_m <= 0.5, "vectorize.pixel_m", "must be in (0.001, 0.5]");
+  RequireOption(hough_theta_deg > 0.0 && hough_theta_deg <= 10.0, "vectorize.hough_theta_deg",
           "must be in (0, 10]");
-  Require(hough_votes >= 2, "hough_votes", "must be >= 2");
-  Require(hough_min_length_m > 0.0, "hough_min_length_m", "must be > 0");
-  Require(hough_max_gap_m >= 0.0, "hough_max_gap_m", "must be >= 0");
-  Require(min_points >= 2, "min_points", "must be >= 2");
-  Require(min_length_m >= 0.0, "min_length_m", "must be >= 0");
-  Require(max_point_gap_m > 0.0, "max_point_gap_m", "must be > 0");
+  RequireOption(hough_votes >= 2, "vectorize.hough_votes", "must be >= 2");
+  RequireOption(hough_min_length_m > 0.0, "vectorize.hough_min_length_m", "must be > 0");
+  RequireOption(hough_max_gap_m >= 0.0, "vectorize.hough_max_gap_m", "must be >= 0");
+  RequireOption(min_points >= 2, "vectorize.min_points", "must be >= 2");
+  RequireOption(min_length_m >= 0.0, "vectorize.min_length_m", "must be >= 0");
+  RequireOption(max_point_gap_m > 0.0, "vectorize.max_point_gap_m", "must be > 0");
 }
 
 Vectorize::Vectorize(const VectorizeOptions& options) : options_(options) {

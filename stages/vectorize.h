@@ -31,6 +31,20 @@ struct VectorizeOptions {
   int min_points = 5;                // fewest points in a segment
   double min_length_m = 0.15;        // shortest segment kept
   double max_point_gap_m = 0.35;     // consecutive points farther apart split a group
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("delta_rho_m", delta_rho_m);
+    v("pixel_m", pixel_m);
+    v("hough_theta_deg", hough_theta_deg);
+    v("hough_votes", hough_votes);
+    v("hough_min_length_m", hough_min_length_m);
+    v("hough_max_gap_m", hough_max_gap_m);
+    v("min_points", min_points);
+    v("min_length_m", min_length_m);
+    v("max_point_gap_m", max_point_gap_m);
+  }
   void Validate() const;
 };
 

@@ -2,16 +2,11 @@
 
 #include "stages/ring.h"
 
-#include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
 
-#include <fcntl.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <iostream>
 #include <stdexcept>
 
 namespace roomex {
@@ -69,17 +64,6 @@ bool ClipSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
     if (*t0 > *t1) return false;
   }
   return true;
-}
-
-void RenameInto(const std::string& tmp, const std::string& path) {
-  // Synced before the rename, so a reader never sees half a tree, even after a crash.
-  const int fd = ::open(tmp.c_str(), O_RDONLY);
-  const bool synced = fd >= 0 && ::fsync(fd) == 0;
-  if (fd >= 0) ::close(fd);
-  if (!synced || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename the temporary file into place");
-  }
 }
 
 }  // namespace
@@ -289,57 +273,6 @@ std::size_t VoxelModel::MemoryBytes() const {
          footprint_mask_.capacity();
 }
 
-void VoxelModel::WriteColorTree(const std::string& path,
-                                const std::vector<VoxelIndex>& candidates) const {
-  octomap::ColorOcTree out(options_.voxel_size_m);
-  const float occupied = out.getClampingThresMaxLog();
-  const float empty = out.getClampingThresMinLog();
-  std::vector<std::uint8_t> is_candidate(state_.size(), 0);
-  for (const VoxelIndex& v : candidates)
-    if (Inside(v)) is_candidate[Linear(v)] = 1;
-  octomap::OcTreeKey k;
-  for (int z = 0; z < dims_.z(); ++z)
-    for (int y = 0; y < dims_.y(); ++y)
-      for (int x = 0; x < dims_.x(); ++x) {
-        if (!InFootprint(x, y)) continue;
-        const std::size_t i = Linear({x, y, z});
-        for (int j = 0; j < 3; ++j)
-          k[j] = static_cast<octomap::key_type>(impl_->key_min[j] + VoxelIndex(x, y, z)[j]);
-        switch (state_[i]) {
-          case VoxelState::kOccupied:
-            out.updateNode(k, occupied, true);
-            out.setNodeColor(k, 220, 30, 30);
-            break;
-          case VoxelState::kEmpty:
-            out.updateNode(k, empty, true);
-            if (is_candidate[i]) out.setNodeColor(k, 40, 80, 230);
-            else out.setNodeColor(k, 255, 255, 255);
-            break;
-          case VoxelState::kUnseen:
-            out.setNodeValue(k, 0.0f, true);
-            out.setNodeColor(k, 40, 200, 60);
-            break;
-        }
-      }
-  const std::string tmp = path + ".tmp";
-  std::streambuf* cout = std::cout.rdbuf(nullptr);  // OctoMap prints progress there
-  const bool ok = out.write(tmp);
-  std::cout.rdbuf(cout);
-  std::cout.clear();
-  if (!ok) throw std::runtime_error(path + ": cannot write the colour octree");
-  RenameInto(tmp, path);
-}
-
-void VoxelModel::WriteBinaryTree(const std::string& path) const {
-  octomap::OcTree copy(impl_->tree);
-  const std::string tmp = path + ".tmp";
-  // OctoMap prints " done." on standard output while writing; keep the CLI's clean.
-  std::streambuf* out = std::cout.rdbuf(nullptr);
-  const bool ok = copy.writeBinary(tmp);
-  std::cout.rdbuf(out);
-  std::cout.clear();
-  if (!ok) throw std::runtime_error(path + ": cannot write the octree");
-  RenameInto(tmp, path);
-}
+const octomap::OcTree& VoxelModel::octree() const { return impl_->tree; }
 
 }  // namespace roomex

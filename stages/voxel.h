@@ -13,6 +13,10 @@
 
 #include "stages/types.h"
 
+namespace octomap {
+class OcTree;
+}  // namespace octomap
+
 namespace roomex {
 
 enum class VoxelState : std::uint8_t { kUnseen = 0, kEmpty = 1, kOccupied = 2 };
@@ -25,6 +29,17 @@ struct VoxelOptions {
   double floor_snap_m = 0.05;    // returns this far below z = 0 count as floor
   double prob_hit = 0.7;         // OctoMap occupancy update of a ray's end voxel
   double prob_miss = 0.4;        // OctoMap occupancy update of a voxel a ray crosses
+  // Every field, by its config key (io/config reads them through this; a test checks
+  // that the list covers the whole struct).
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("voxel_size_m", voxel_size_m);
+    v("xy_margin_m", xy_margin_m);
+    v("ceiling_margin_m", ceiling_margin_m);
+    v("floor_snap_m", floor_snap_m);
+    v("prob_hit", prob_hit);
+    v("prob_miss", prob_miss);
+  }
   void Validate() const;         // throws std::invalid_argument naming the field
 };
 
@@ -84,13 +99,9 @@ class VoxelModel {
   std::size_t MemoryBytes() const;
   int scans_integrated() const { return scans_integrated_; }
 
-  // Exports. The colour tree (.ot) holds every voxel of the footprint colour-coded by
-  // state: occupied red, empty white, candidate (given) blue, unseen green; unseen
-  // voxels are stored with occupancy probability exactly 0.5. The binary tree (.bt) is
-  // OctoMap's maximum-likelihood occupancy. Both write to a temporary file and rename.
-  void WriteColorTree(const std::string& path,
-                      const std::vector<VoxelIndex>& candidates = {}) const;
-  void WriteBinaryTree(const std::string& path) const;
+  // The occupancy octree behind the model (OctoMap's OcTree, log-odds per voxel), for
+  // exporters (io/formats/octomap_export.h); the type is only forward-declared here.
+  const octomap::OcTree& octree() const;
 
  private:
   struct Impl;

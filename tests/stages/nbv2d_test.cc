@@ -6,7 +6,6 @@
 
 namespace roomex {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // Explored: [0, 8] x [0, 9]; unknown beyond x = 8 and y = 9.
 OccupancyGrid OpenGrid() {

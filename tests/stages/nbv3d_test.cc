@@ -80,7 +80,9 @@ TEST(Nbv3dTest, ThreeDPhaseLooksUnderTheTableUntilFewerThanVminAreVisible) {
     EXPECT_GT(r.unseen, 0);
     EXPECT_GE(r.frontier, r.potential_seen);
     if (r.room_done) break;
+    EXPECT_EQ(r.outcome, Nbv3dResult::Outcome::kView);
     const Candidate3d& best = r.candidates[r.best];
+    EXPECT_EQ(r.best_visible, best.visible);
     EXPECT_GE(best.visible, 15);
     EXPECT_EQ(best.visible, static_cast<int>(r.seen_by_best.size()));
     for (const Candidate3d& c : r.candidates) EXPECT_LE(c.visible, best.visible);
@@ -91,6 +93,12 @@ TEST(Nbv3dTest, ThreeDPhaseLooksUnderTheTableUntilFewerThanVminAreVisible) {
     visited.push_back(goal);
   }
   EXPECT_TRUE(r.room_done);
+  // Closed because the best single candidate sees fewer than V_min, and it says how
+  // many: PS (the union over candidates) may exceed V_min while the best is below it.
+  ASSERT_EQ(r.outcome, Nbv3dResult::Outcome::kBelowVmin);
+  ASSERT_GE(r.best, 0);
+  EXPECT_EQ(r.best_visible, r.candidates[r.best].visible);
+  EXPECT_LT(r.best_visible, 15);
   EXPECT_TRUE(looked_under);  // a 3D view was chosen that sees under the desk
   EXPECT_GE(steps, 1);
   EXPECT_LT(steps, 12);
@@ -121,6 +129,25 @@ TEST(Nbv3dTest, CandidatesUnderTheTableOrOutsideTheMapAreRejected) {
         << p.transpose();
     EXPECT_EQ(m.State(c.voxel), VoxelState::kEmpty);
   }
+}
+
+TEST(Nbv3dTest, RoomWithoutCandidatesOrScannerLayerSaysWhy) {
+  const test::BoxWorld w = RoomWithTable();
+  const OccupancyGrid g = OpenGrid();
+  const DistanceField df(g, {1.1, 1.1});
+  const Nbv3d nbv(Nbv3dOptions{}, SensorOptions{}, BodyOptions{});
+  // Nothing scanned: every voxel unseen, so no candidate passes the body check.
+  const Nbv3dResult none = nbv.Run(MakeModel(), df, {});
+  EXPECT_TRUE(none.room_done);
+  EXPECT_EQ(none.outcome, Nbv3dResult::Outcome::kNoCandidate);
+  EXPECT_EQ(none.best_visible, 0);
+  // A box lower than the scanner holds no candidate layer at all.
+  VoxelModel low(VoxelOptions{}, Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0),
+                                                      Eigen::Vector3d(5.2, 4.2, 0.4)));
+  const Nbv3dResult flat = nbv.Run(low, df, {});
+  EXPECT_TRUE(flat.room_done);
+  EXPECT_EQ(flat.outcome, Nbv3dResult::Outcome::kNoScannerLayer);
+  (void)w;
 }
 
 TEST(Nbv3dTest, VisibilityNeedsEveryVoxelOnTheRayEmptyAndTheTargetInView) {

@@ -6,7 +6,6 @@
 
 namespace roomex::test {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 Segment2 S(double ax, double ay, double bx, double by) { return {{ax, ay}, {bx, by}}; }
 }  // namespace
 

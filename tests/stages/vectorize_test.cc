@@ -8,7 +8,6 @@
 
 namespace roomex {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 RangeProfile ProfileOf(const test::Walls& w, const Vec2& origin, double noise, unsigned seed = 3) {
   test::ScanSpec spec;

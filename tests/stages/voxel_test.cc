@@ -1,8 +1,6 @@
 #include "stages/voxel.h"
 
 #include <gtest/gtest.h>
-#include <octomap/ColorOcTree.h>
-#include <octomap/OcTree.h>
 
 #include <cmath>
 
@@ -105,54 +103,6 @@ TEST(VoxelModelTest, FootprintLimitsWhatCounts) {
   // Columns with centres x in {0.1 .. 1.9} and y in {0.3 .. 2.9} (y = 0.1 and 3.1 sit
   // on the ring's edge, and the even-odd test puts the lower edge inside).
   EXPECT_EQ(m.CountInFootprint().unseen, 10 * 15 * 14);
-}
-
-TEST(VoxelModelTest, ColourTreeAndBinaryTreeReadBackWithTheSameStates) {
-  const test::BoxWorld w = BoxRoom();
-  VoxelModel m(VoxelOptions{}, Cuboid(w));
-  m.Integrate(test::BoxWorldScan(w, {2.1, 1.6}, SensorOptions{}));
-  const std::string ot = ::testing::TempDir() + "/room.ot";
-  const std::string bt = ::testing::TempDir() + "/room.bt";
-  const VoxelIndex candidate(10, 7, 5);
-  ASSERT_EQ(m.State(candidate), VoxelState::kEmpty);
-  m.WriteColorTree(ot, {candidate});
-  m.WriteBinaryTree(bt);
-
-  std::unique_ptr<octomap::AbstractOcTree> read(octomap::AbstractOcTree::read(ot));
-  ASSERT_NE(read, nullptr);
-  auto* color = dynamic_cast<octomap::ColorOcTree*>(read.get());
-  ASSERT_NE(color, nullptr);
-  octomap::OcTree binary(0.1);
-  ASSERT_TRUE(binary.readBinary(bt));
-  EXPECT_DOUBLE_EQ(binary.getResolution(), 0.2);
-  int mismatches = 0;
-  for (int z = 0; z < m.dims().z(); ++z)
-    for (int y = 0; y < m.dims().y(); ++y)
-      for (int x = 0; x < m.dims().x(); ++x) {
-        const Eigen::Vector3d c = m.Center({x, y, z});
-        const octomap::point3d p(c.x(), c.y(), c.z());
-        const octomap::ColorOcTreeNode* n = color->search(p);
-        ASSERT_NE(n, nullptr);
-        const octomap::ColorOcTreeNode::Color col = n->getColor();
-        const octomap::OcTreeNode* b = binary.search(p);
-        switch (m.State({x, y, z})) {
-          case VoxelState::kOccupied:
-            mismatches += !(col.r == 220 && color->isNodeOccupied(n));
-            mismatches += !(b != nullptr && binary.isNodeOccupied(b));
-            break;
-          case VoxelState::kEmpty: {
-            const bool cand = VoxelIndex(x, y, z) == candidate;
-            mismatches += !(col.b == (cand ? 230 : 255) && !color->isNodeOccupied(n));
-            mismatches += !(b != nullptr && !binary.isNodeOccupied(b));
-            break;
-          }
-          case VoxelState::kUnseen:
-            mismatches += !(col.g == 200 && n->getOccupancy() == 0.5);
-            mismatches += b != nullptr;
-            break;
-        }
-      }
-  EXPECT_EQ(mismatches, 0);
 }
 
 TEST(VoxelModelTest, ClearCylinderMarksTheRobotsOwnSpaceEmpty) {

@@ -16,6 +16,10 @@ ScanStore::ScanStore(std::string spill_dir) : dir_(std::move(spill_dir)) {
   if (ec) throw std::runtime_error(dir_ + ": cannot create the scan store: " + ec.message());
 }
 
+ScanStore::ScanStore(PointLoader load) : load_(std::move(load)) {
+  if (!load_) throw std::invalid_argument("ScanStore: empty point loader");
+}
+
 std::string ScanStore::PathOf(int i) const {
   char name[32];
   std::snprintf(name, sizeof(name), "scan_%06d.xyz", i);
@@ -26,6 +30,12 @@ int ScanStore::Add(const Scan& scan) {
   const int i = size();
   const std::size_t n = scan.points_sensor ? scan.points_sensor->size() : 0;
   points_ += n;
+  if (load_) {
+    Scan meta = scan;
+    meta.points_sensor = nullptr;
+    meta_.push_back(meta);
+    return i;
+  }
   if (dir_.empty()) {
     meta_.push_back(scan);
     return i;
@@ -46,6 +56,11 @@ int ScanStore::Add(const Scan& scan) {
 
 Scan ScanStore::Get(int i) const {
   Scan s = meta_.at(i);
+  if (load_) {
+    s.points_sensor = load_(s);
+    if (!s.points_sensor) throw std::runtime_error("scan " + std::to_string(s.id) + ": no points");
+    return s;
+  }
   if (dir_.empty()) return s;
   const std::string path = PathOf(i);
   std::ifstream in(path, std::ios::binary);

@@ -4,6 +4,7 @@
 // scan, written when the scan is added) and only poses stay in memory.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,10 @@ class ScanStore {
  public:
   // `spill_dir` empty: keep every scan in memory. Otherwise the directory is created.
   explicit ScanStore(std::string spill_dir = "");
+  // Points kept by someone else (the run folder's scans/*.pcd): the store holds poses
+  // only, writes nothing, and `load(meta)` gives a scan's points back when asked.
+  using PointLoader = std::function<Cloud::Ptr(const Scan& meta)>;
+  explicit ScanStore(PointLoader load);
   // Keeps the scan; returns its index. Scans are immutable once stored. Throws
   // std::runtime_error naming the file when a spilled scan cannot be written.
   int Add(const Scan& scan);
@@ -26,11 +31,12 @@ class ScanStore {
   // Indices of scans whose sensor origin lies inside `ring` (world x-y).
   std::vector<int> InsideRing(const Ring2& ring) const;
   std::size_t PointCount() const { return points_; }
-  bool on_disk() const { return !dir_.empty(); }
+  bool on_disk() const { return !dir_.empty() || static_cast<bool>(load_); }
 
  private:
   std::string PathOf(int i) const;
   std::string dir_;
+  PointLoader load_;
   std::vector<Scan> meta_;
   std::size_t points_ = 0;
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <map>
 
 #include "tests/stages/synthetic.h"
 
@@ -76,10 +77,47 @@ TEST(ExplorerTest, UnreachableGoalIsNotChosenAgain) {
   Explorer ex{PipelineOptions{}};
   const Decision d = ex.ProcessScan(ScanAt(w, {2.0, 2.0}, 0));
   ASSERT_EQ(d.kind, Decision::Kind::kGoal);
+  // The first scan leaves frontiers on both sides of the door: other goals exist.
+  int others = 0;
+  for (const Candidate& c : d.nbv2d.candidates)
+    others += c.status == Candidate::Status::kOk && (c.position_world - d.goal.xy()).norm() > 0.3;
+  ASSERT_GE(others, 1) << "the scene must offer a second goal for this test to mean anything";
   const Decision d2 = ex.GoalUnreachable(d.goal.xy());
-  if (d2.kind == Decision::Kind::kGoal) {
-    EXPECT_GT((d2.goal.xy() - d.goal.xy()).norm(), 0.3);
+  ASSERT_EQ(d2.kind, Decision::Kind::kGoal) << "another goal was left: " << d2.note;
+  EXPECT_GT((d2.goal.xy() - d.goal.xy()).norm(), 0.3);
+  // Giving up every goal in turn ends the exploration instead of looping.
+  Decision last = d2;
+  int replans = 0;
+  while (last.kind == Decision::Kind::kGoal && replans < 50) {
+    last = ex.GoalUnreachable(last.goal.xy());
+    ++replans;
   }
+  EXPECT_EQ(last.kind, Decision::Kind::kExplorationDone);
+  EXPECT_LT(replans, 50);
+}
+
+// The run folder keeps each scan once (scans/*.pcd); the store then holds poses only and
+// reads points back through the loader, writing nothing of its own.
+TEST(ScanStoreTest, AStoreWithALoaderKeepsPosesOnlyAndReadsPointsBack) {
+  const test::Walls w = test::RectangleRoom(6, 4);
+  std::map<int, Cloud::Ptr> elsewhere;
+  int loads = 0;
+  ScanStore store([&](const Scan& meta) {
+    ++loads;
+    return elsewhere.at(meta.id);
+  });
+  for (int id = 0; id < 3; ++id) {
+    const Scan s = ScanAt(w, {1.5 + id, 2.0}, id);
+    elsewhere[id] = s.points_sensor;
+    store.Add(s);
+    EXPECT_EQ(store.Meta(id).points_sensor, nullptr) << "points are not held in memory";
+  }
+  EXPECT_TRUE(store.on_disk());
+  EXPECT_EQ(loads, 0);
+  const Scan back = store.Get(1);
+  EXPECT_EQ(loads, 1);
+  EXPECT_EQ(back.points_sensor->size(), elsewhere[1]->size());
+  EXPECT_TRUE(back.T_world_sensor.isApprox(store.Meta(1).T_world_sensor));
 }
 
 TEST(ExplorerTest, RejectsInconsistentOptions) {

@@ -1,0 +1,193 @@
+#include "pipeline/modes.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "pipeline/explorer.h"
+#include "stages/ring.h"
+
+namespace roomex {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+      .count();
+}
+
+// Traces one scan into the model in memory and clears the robot's own body (it stood
+// there: that space is free even where no beam looked).
+void IntegrateIntoModel(const PipelineOptions& o, const Scan& scan, ExplorerState* s) {
+  if (!s->model) return;
+  s->model->Integrate(scan);
+  s->model->ClearCylinder(scan.T_world_sensor.translation().head<2>(), o.body.radius_m,
+                          o.body.floor_clearance_m, o.body.height_m);
+  s->peak_voxel_bytes = std::max(s->peak_voxel_bytes, s->model->MemoryBytes());
+}
+
+// A 3D goal at the best candidate of `nbv3d`.
+void Goal3d(const Nbv3dResult& nbv3d, Decision* d) {
+  const Candidate3d& best = nbv3d.candidates[nbv3d.best];
+  d->kind = Decision::Kind::kGoal;
+  d->planner = Decision::Planner::k3d;
+  d->goal = Pose2{best.sensor_world.x(), best.sensor_world.y(), best.yaw_rad};
+}
+
+class TwoDMode : public ModePolicy {};
+
+class RoomsMode : public ModePolicy {
+ public:
+  // Section 3: the high band's real edges join A, then Algorithm 1 looks for rooms not
+  // yet known. A loop is a room only where the robot has seen free space: this rejects
+  // loops around the inside of a thick wall.
+  bool DetectRooms(const ModeStages& st, const SliceResult& slice, int scan_id,
+                   ExplorerState* s, std::vector<Room>* found) const override {
+    for (const LineSegment& l : st.vectorize.Run(slice.room_band).lines) s->walls.Add(l.seg);
+    const double min_fraction = st.options.rooms.min_explored_fraction;
+    auto explored_inside = [s, min_fraction](const Ring2& loop) {
+      return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop));
+    };
+    Room room;
+    while (st.room_detector.Detect(s->walls.lines(), s->rooms, &room, explored_inside)) {
+      room.id = static_cast<int>(s->rooms.size());
+      room.detected_at_scan = scan_id;
+      s->rooms.push_back(room);
+      s->progress.emplace_back();
+      found->push_back(room);
+    }
+    return true;
+  }
+
+  // Section 4: the active room's model takes every scan taken in it; a room waiting for
+  // the robot becomes active when a scan is taken inside it.
+  bool IntegrateVoxels(const ModeStages& st, const Scan& scan, ExplorerState* s) const override {
+    if (!st.options.explore.rooms_in_3d) return false;
+    if (s->active_room >= 0) {
+      IntegrateIntoModel(st.options, scan, s);
+      return true;
+    }
+    for (std::size_t r = 0; r < s->rooms.size(); ++r)
+      if (s->progress[r].status == RoomProgress::Status::kPending &&
+          PointInRing(s->rooms[r].polygon, s->robot_xy)) {
+        Activate(st.options, static_cast<int>(r), s);
+        break;
+      }
+    return true;
+  }
+
+  bool Decide3d(const ModeStages& st, const DistanceField& distances, ExplorerState* s,
+                Decision* d, StageTimes* times) const override {
+    if (!s->model || s->active_room < 0) return false;
+    const auto t0 = std::chrono::steady_clock::now();
+    d->nbv3d = st.nbv3d.Run(*s->model, distances, s->Spent());
+    d->has_nbv3d = true;
+    d->room = s->active_room;
+    (*times)["nbv3d"] = MsSince(t0);
+    RoomProgress& p = s->progress[s->active_room];
+    const bool over_limit = p.scans_3d >= st.options.explore.max_scans_per_room;
+    if (!d->nbv3d.room_done && !over_limit) {
+      Goal3d(d->nbv3d, d);
+      s->pending_3d_goal = true;
+      return true;
+    }
+    Close(over_limit ? RoomProgress::ClosedBecause::kScanLimit
+                     : ClosedBecauseOf(d->nbv3d.outcome),
+          d, s);
+    return false;  // the 2D planner leaves the room
+  }
+
+  // No frontier left: go into a detected room the robot has not entered yet.
+  bool DecideWithoutFrontier(const ModeStages& st, const DistanceField& distances,
+                             ExplorerState* s, Decision* d) const override {
+    if (!st.options.explore.rooms_in_3d) return false;
+    for (std::size_t r = 0; r < s->rooms.size(); ++r) {
+      if (s->progress[r].status != RoomProgress::Status::kPending) continue;
+      const std::optional<Vec2> spot =
+          st.room_entry.Run(s->rooms[r], s->grid, distances, s->unreachable);
+      if (!spot) {
+        s->progress[r].status = RoomProgress::Status::kUnreachable;
+        s->progress[r].closed_because = RoomProgress::ClosedBecause::kCannotEnter;
+        d->note += "room " + std::to_string(r) + " cannot be entered; ";
+        continue;
+      }
+      d->kind = Decision::Kind::kGoal;
+      d->goal = Pose2{spot->x(), spot->y(),
+                      std::atan2(spot->y() - s->robot_xy.y(), spot->x() - s->robot_xy.x())};
+      d->note += "entering room " + std::to_string(r) + " for its 3D phase; ";
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  // The room's model over its cuboid; every stored scan taken inside builds it.
+  static void Activate(const PipelineOptions& o, int r, ExplorerState* s) {
+    const Room& room = s->rooms[r];
+    Eigen::AlignedBox3d box = room.cuboid;
+    box.min().head<2>().array() -= o.voxel.xy_margin_m;
+    box.max().head<2>().array() += o.voxel.xy_margin_m;
+    box.min().z() = 0.0;
+    box.max().z() = o.rooms.wall_height_m + o.voxel.ceiling_margin_m;
+    s->model = std::make_unique<VoxelModel>(o.voxel, box, room.polygon, true);
+    s->active_room = r;
+    RoomProgress& p = s->progress[r];
+    p.status = RoomProgress::Status::kActive;
+    for (int i : s->store.InsideRing(room.polygon)) {
+      IntegrateIntoModel(o, s->store.Get(i), s);
+      ++p.scans_integrated;
+    }
+    p.unseen_at_start = s->model->CountInFootprint().unseen;
+  }
+
+  static void Close(RoomProgress::ClosedBecause why, Decision* d, ExplorerState* s) {
+    RoomProgress& p = s->progress[s->active_room];
+    const Nbv3dResult& last = d->nbv3d;
+    p.status = RoomProgress::Status::kDone;
+    p.unseen_at_end = last.unseen;
+    p.potential_seen_at_end = last.potential_seen;
+    p.best_visible_at_end = last.best_visible;
+    p.model_bytes = s->model->MemoryBytes();
+    p.scans_integrated = s->model->scans_integrated();
+    p.closed_because = why;
+    if (s->on_room_done) s->on_room_done(s->rooms[s->active_room], *s->model, last);
+    d->rooms_done.push_back(s->active_room);
+    s->model.reset();  // only the current room's model is ever in memory
+    s->active_room = -1;
+  }
+};
+
+class Global3dMode : public ModePolicy {
+ public:
+  bool IntegrateVoxels(const ModeStages& st, const Scan& scan, ExplorerState* s) const override {
+    const Eigen::AlignedBox3d bounds = ExploredBoundsOf(*s, st.options);
+    if (!s->model) s->model = std::make_unique<VoxelModel>(st.options.voxel, bounds, Ring2{}, false);
+    s->model->Grow(bounds);
+    IntegrateIntoModel(st.options, scan, s);
+    return true;
+  }
+
+  bool Decide3d(const ModeStages& st, const DistanceField& distances, ExplorerState* s,
+                Decision* d, StageTimes* times) const override {
+    if (!s->model) return false;
+    const auto t0 = std::chrono::steady_clock::now();
+    d->nbv3d = st.nbv3d.Run(*s->model, distances, s->Spent());
+    d->has_nbv3d = true;
+    d->room = -1;
+    (*times)["nbv3d"] = MsSince(t0);
+    if (d->nbv3d.room_done) d->kind = Decision::Kind::kExplorationDone;
+    else Goal3d(d->nbv3d, d);
+    return true;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ModePolicy> MakeModePolicy(ExploreMode mode) {
+  switch (mode) {
+    case ExploreMode::k2d: return std::make_unique<TwoDMode>();
+    case ExploreMode::kRooms: return std::make_unique<RoomsMode>();
+    case ExploreMode::kGlobal3d: return std::make_unique<Global3dMode>();
+  }
+  return std::make_unique<TwoDMode>();
+}
+
+}  // namespace roomex

@@ -1,0 +1,48 @@
+#include "pipeline/options.h"
+
+#include <stdexcept>
+
+namespace roomex {
+
+const char* ToString(ExploreMode m) {
+  for (const EnumChoice<ExploreMode>& c : EnumChoices(m))
+    if (c.value == m) return c.name;
+  return "?";
+}
+
+bool ParseExploreMode(const std::string& s, ExploreMode* out) {
+  for (const EnumChoice<ExploreMode>& c : EnumChoices(ExploreMode::kRooms))
+    if (s == c.name) {
+      *out = c.value;
+      return true;
+    }
+  return false;
+}
+
+void ExploreOptions::Validate() const {
+  RequireOption(max_scans >= 1 && max_scans <= 100000, "explore.max_scans",
+                "must be in [1, 100000]");
+  RequireOption(max_scans_per_room >= 1 && max_scans_per_room <= 1000,
+                "explore.max_scans_per_room", "must be in [1, 1000]");
+}
+
+void PipelineOptions::Validate() const {
+  sensor.Validate();
+  slice.Validate();
+  vectorize.Validate();
+  polygon.Validate();
+  grid.Validate();
+  plan.Validate();
+  nbv2d.Validate();
+  rooms.Validate();
+  voxel.Validate();
+  body.Validate();
+  nbv3d.Validate();
+  room_entry.Validate();
+  dense.Validate();
+  explore.Validate();
+  RequireOption(nbv2d.candidate_distance_m > sensor.min_range_m, "nbv2d.candidate_distance_m",
+                "must exceed sensor.min_range_m (paper section 2)");
+}
+
+}  // namespace roomex

@@ -1,0 +1,88 @@
+// Everything the pipeline can be configured with, in one struct of the stages' own
+// options; configs/*.yaml map onto it (io/config/config.h), one section per member.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stages/dense.h"
+#include "stages/grid.h"
+#include "stages/nbv2d.h"
+#include "stages/nbv3d.h"
+#include "stages/plan.h"
+#include "stages/polygon.h"
+#include "stages/reach.h"
+#include "stages/room_entry.h"
+#include "stages/rooms.h"
+#include "stages/sensor.h"
+#include "stages/slice.h"
+#include "stages/vectorize.h"
+#include "stages/voxel.h"
+
+namespace roomex {
+
+enum class ExploreMode { k2d, kRooms, kGlobal3d };
+const char* ToString(ExploreMode m);
+bool ParseExploreMode(const std::string& s, ExploreMode* out);
+inline std::vector<EnumChoice<ExploreMode>> EnumChoices(ExploreMode) {
+  return {{"2d", ExploreMode::k2d}, {"rooms", ExploreMode::kRooms},
+          {"global3d", ExploreMode::kGlobal3d}};
+}
+
+struct ExploreOptions {
+  // rooms: 2D until a room is detected, 3D inside it until done, then 2D again;
+  // 2d: the 2D planner alone; global3d: one voxel model over everything explored.
+  ExploreMode mode = ExploreMode::kRooms;
+  int max_scans = 200;                  // stop after this many scans
+  int max_scans_per_room = 12;          // a room is closed after this many 3D views
+  // rooms mode: explore each detected room in 3D. Off, rooms are only detected (the
+  // paper's own test of room detection, section 3, with "3D exploration disabled").
+  bool rooms_in_3d = true;
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("mode", mode);
+    v("max_scans", max_scans);
+    v("max_scans_per_room", max_scans_per_room);
+    v("rooms_in_3d", rooms_in_3d);
+  }
+  void Validate() const;
+};
+
+// One member per config section; the section's key is the member's name.
+struct PipelineOptions {
+  SensorOptions sensor;
+  SliceOptions slice;
+  VectorizeOptions vectorize;
+  PolygonOptions polygon;
+  GridOptions grid;
+  PlanOptions plan;
+  Nbv2dOptions nbv2d;
+  RoomsOptions rooms;
+  VoxelOptions voxel;
+  BodyOptions body;
+  Nbv3dOptions nbv3d;
+  RoomEntryOptions room_entry;
+  DenseOptions dense;
+  ExploreOptions explore;
+  // Every section by its key, sensor first (a sensor may be a file of its own).
+  template <typename Visitor>
+  void VisitSections(Visitor&& v) {
+    v("sensor", sensor);
+    v("slice", slice);
+    v("vectorize", vectorize);
+    v("polygon", polygon);
+    v("grid", grid);
+    v("plan", plan);
+    v("nbv2d", nbv2d);
+    v("rooms", rooms);
+    v("voxel", voxel);
+    v("body", body);
+    v("nbv3d", nbv3d);
+    v("room_entry", room_entry);
+    v("dense", dense);
+    v("explore", explore);
+  }
+  void Validate() const;  // throws std::invalid_argument naming the field
+};
+
+}  // namespace roomex

@@ -16,10 +16,10 @@ function(roomex_fuzzer name)
   target_link_options(${name} PRIVATE ${ROOMEX_FUZZ_FLAGS})
 endfunction()
 
-roomex_fuzzer(frame_fuzzer ${ROOMEX_ROOT}/fuzz/frame_fuzzer.cc ${ROOMEX_ROOT}/io/frame.cc)
+roomex_fuzzer(frame_fuzzer ${ROOMEX_ROOT}/fuzz/frame_fuzzer.cc ${ROOMEX_ROOT}/io/net/frame.cc)
 
 # The PCD header parser's target, when its files are there.
-if(EXISTS ${ROOMEX_ROOT}/io/pcd_header.cc AND EXISTS ${ROOMEX_ROOT}/fuzz/pcd_header_fuzzer.cc)
+if(EXISTS ${ROOMEX_ROOT}/io/formats/pcd_header.cc AND EXISTS ${ROOMEX_ROOT}/fuzz/pcd_header_fuzzer.cc)
   roomex_fuzzer(pcd_header_fuzzer ${ROOMEX_ROOT}/fuzz/pcd_header_fuzzer.cc
-                ${ROOMEX_ROOT}/io/pcd_header.cc)
+                ${ROOMEX_ROOT}/io/formats/pcd_header.cc)
 endif()

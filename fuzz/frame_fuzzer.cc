@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "io/frame.h"
+#include "io/net/frame.h"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "io/pcd_header.h"
+#include "io/formats/pcd_header.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace roomex::io;

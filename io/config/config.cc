@@ -1,4 +1,4 @@
-#include "io/config.h"
+#include "io/config/config.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <type_traits>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -26,38 +27,6 @@ std::string LineSuffix(const YAML::Node& node) {
   const YAML::Mark mark = node.Mark();
   if (mark.is_null() || mark.line < 0) return "";
   return " (line " + std::to_string(mark.line + 1) + ")";
-}
-
-// Edit distance (insert, delete, substitute), for "did you mean ...?".
-std::size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + cost});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-// The known key closest to `key`, or "" when none is close enough to be a typo.
-std::string ClosestKey(const std::string& key, const std::vector<std::string>& known) {
-  std::string best;
-  std::size_t best_distance = std::string::npos;
-  for (const std::string& k : known) {
-    const std::size_t d = EditDistance(key, k);
-    if (d < best_distance) {
-      best_distance = d;
-      best = k;
-    }
-  }
-  const std::size_t limit = std::max<std::size_t>(2, std::max(key.size(), best.size()) / 3);
-  return best_distance <= limit ? best : "";
 }
 
 std::string KindOf(const YAML::Node& node) {
@@ -220,7 +189,7 @@ class StrictMapReader {
       const std::string& key = kv.first.Scalar();
       if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
       std::string what = "unknown key";
-      const std::string suggestion = ClosestKey(key, known_);
+      const std::string suggestion = ClosestName(key, known_);
       if (!suggestion.empty()) what += ", did you mean " + suggestion + "?";
       ValueReader(origin_, PathOf(key)).Fail(what, kv.first);
     }
@@ -239,150 +208,37 @@ class StrictMapReader {
   std::vector<std::string> known_;
 };
 
-// Reads every field of an Options struct: the YAML key is the C++ field's own name.
-#define ROOMEX_CONFIG_FIELD(reader, options, field) (reader).Read(#field, &(options)->field)
-
-void ReadFields(StrictMapReader& r, SensorOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, name);
-  if (const YAML::Node v = r.Take("model"); v.IsDefined()) {
-    const std::string s = r.Value("model").String(v);
-    if (s == "spinning") {
-      o->model = SensorOptions::Model::kSpinning;
-    } else if (s == "pan_tilt") {
-      o->model = SensorOptions::Model::kPanTilt;
+// Reads one field of an Options struct by its config key (the C++ field's own name);
+// enums by their names in EnumChoices().
+struct FieldReader {
+  StrictMapReader& r;
+  template <typename T>
+  void operator()(const char* key, T& field) const {
+    if constexpr (std::is_enum_v<T>) {
+      const YAML::Node v = r.Take(key);
+      if (!v.IsDefined()) return;
+      const std::string s = r.Value(key).String(v);
+      const auto choices = EnumChoices(field);
+      std::string names;
+      for (std::size_t i = 0; i < choices.size(); ++i) {
+        if (s == choices[i].name) {
+          field = choices[i].value;
+          return;
+        }
+        names += (i == 0 ? "" : i + 1 == choices.size() ? " or " : ", ");
+        names += choices[i].name;
+      }
+      r.Value(key).Fail("expected " + names + ", got \"" + s + "\"", v);
     } else {
-      r.Value("model").Fail("expected spinning or pan_tilt, got \"" + s + "\"", v);
+      r.Read(key, &field);
     }
   }
-  ROOMEX_CONFIG_FIELD(r, o, mount_height_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_range_m);
-  ROOMEX_CONFIG_FIELD(r, o, max_range_m);
-  ROOMEX_CONFIG_FIELD(r, o, range_noise_sigma_m);
-  ROOMEX_CONFIG_FIELD(r, o, azimuth_min_deg);
-  ROOMEX_CONFIG_FIELD(r, o, azimuth_max_deg);
-  ROOMEX_CONFIG_FIELD(r, o, azimuth_step_deg);
-  ROOMEX_CONFIG_FIELD(r, o, beam_elevations_deg);
-  ROOMEX_CONFIG_FIELD(r, o, elevation_min_deg);
-  ROOMEX_CONFIG_FIELD(r, o, elevation_max_deg);
-  ROOMEX_CONFIG_FIELD(r, o, elevation_step_deg);
-}
+};
 
-void ReadFields(StrictMapReader& r, SliceOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, num_directions);
-  ROOMEX_CONFIG_FIELD(r, o, half_band_m);
-  ROOMEX_CONFIG_FIELD(r, o, room_band_min_m);
-  ROOMEX_CONFIG_FIELD(r, o, room_band_max_m);
-  ROOMEX_CONFIG_FIELD(r, o, obstacle_min_m);
-  ROOMEX_CONFIG_FIELD(r, o, obstacle_max_m);
-  ROOMEX_CONFIG_FIELD(r, o, max_range_m);
+template <typename Options>
+void ReadFields(StrictMapReader& r, Options* o) {
+  o->VisitFields(FieldReader{r});
 }
-
-void ReadFields(StrictMapReader& r, VectorizeOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, delta_rho_m);
-  ROOMEX_CONFIG_FIELD(r, o, pixel_m);
-  ROOMEX_CONFIG_FIELD(r, o, hough_theta_deg);
-  ROOMEX_CONFIG_FIELD(r, o, hough_votes);
-  ROOMEX_CONFIG_FIELD(r, o, hough_min_length_m);
-  ROOMEX_CONFIG_FIELD(r, o, hough_max_gap_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_points);
-  ROOMEX_CONFIG_FIELD(r, o, min_length_m);
-  ROOMEX_CONFIG_FIELD(r, o, max_point_gap_m);
-}
-
-void ReadFields(StrictMapReader& r, PolygonOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, corner_join_m);
-  ROOMEX_CONFIG_FIELD(r, o, keep_unsegmented_points);
-  ROOMEX_CONFIG_FIELD(r, o, min_jump_edge_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_area_m2);
-}
-
-void ReadFields(StrictMapReader& r, GridOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, resolution_m);
-  ROOMEX_CONFIG_FIELD(r, o, robot_radius_m);
-  ROOMEX_CONFIG_FIELD(r, o, margin_m);
-  ROOMEX_CONFIG_FIELD(r, o, clearance_tolerance_m);
-}
-
-void ReadFields(StrictMapReader& r, PlanOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, start_snap_m);
-  ROOMEX_CONFIG_FIELD(r, o, unknown_is_free);
-}
-
-void ReadFields(StrictMapReader& r, Nbv2dOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, candidate_distance_m);
-  ROOMEX_CONFIG_FIELD(r, o, search_step_m);
-  ROOMEX_CONFIG_FIELD(r, o, search_max_m);
-  ROOMEX_CONFIG_FIELD(r, o, k1);
-  ROOMEX_CONFIG_FIELD(r, o, k2);
-  ROOMEX_CONFIG_FIELD(r, o, visited_radius_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_path_m);
-  ROOMEX_CONFIG_FIELD(r, o, closed_probe_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_open_fraction);
-  ROOMEX_CONFIG_FIELD(r, o, fallback_radius_m);
-}
-
-void ReadFields(StrictMapReader& r, RoomsOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, doorway_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_area_m2);
-  ROOMEX_CONFIG_FIELD(r, o, wall_height_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_line_m);
-  ROOMEX_CONFIG_FIELD(r, o, max_known_overlap);
-  ROOMEX_CONFIG_FIELD(r, o, max_turn_deg);
-  ROOMEX_CONFIG_FIELD(r, o, max_outside_m);
-  ROOMEX_CONFIG_FIELD(r, o, join_m);
-  ROOMEX_CONFIG_FIELD(r, o, split_m);
-  ROOMEX_CONFIG_FIELD(r, o, min_explored_fraction);
-}
-
-void ReadFields(StrictMapReader& r, ExploreOptions* o) {
-  if (const YAML::Node v = r.Take("mode"); v.IsDefined()) {
-    const std::string s = r.Value("mode").String(v);
-    if (!ParseExploreMode(s, &o->mode)) {
-      r.Value("mode").Fail("expected 2d, rooms or global3d, got \"" + s + "\"", v);
-    }
-  }
-  ROOMEX_CONFIG_FIELD(r, o, max_scans);
-  ROOMEX_CONFIG_FIELD(r, o, max_scans_per_room);
-  ROOMEX_CONFIG_FIELD(r, o, rooms_in_3d);
-}
-
-void ReadFields(StrictMapReader& r, VoxelOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, voxel_size_m);
-  ROOMEX_CONFIG_FIELD(r, o, xy_margin_m);
-  ROOMEX_CONFIG_FIELD(r, o, ceiling_margin_m);
-  ROOMEX_CONFIG_FIELD(r, o, floor_snap_m);
-  ROOMEX_CONFIG_FIELD(r, o, prob_hit);
-  ROOMEX_CONFIG_FIELD(r, o, prob_miss);
-}
-
-void ReadFields(StrictMapReader& r, BodyOptions* o) {
-  if (const YAML::Node v = r.Take("shape"); v.IsDefined()) {
-    const std::string s = r.Value("shape").String(v);
-    if (s == "cylinder") o->shape = BodyOptions::Shape::kCylinder;
-    else if (s == "box") o->shape = BodyOptions::Shape::kBox;
-    else r.Value("shape").Fail("expected cylinder or box, got \"" + s + "\"", v);
-  }
-  ROOMEX_CONFIG_FIELD(r, o, radius_m);
-  ROOMEX_CONFIG_FIELD(r, o, length_m);
-  ROOMEX_CONFIG_FIELD(r, o, width_m);
-  ROOMEX_CONFIG_FIELD(r, o, height_m);
-  ROOMEX_CONFIG_FIELD(r, o, floor_clearance_m);
-}
-
-void ReadFields(StrictMapReader& r, Nbv3dOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, min_visible_voxels);
-  ROOMEX_CONFIG_FIELD(r, o, candidate_step_m);
-  ROOMEX_CONFIG_FIELD(r, o, max_view_range_m);
-  ROOMEX_CONFIG_FIELD(r, o, headings);
-  ROOMEX_CONFIG_FIELD(r, o, revisit_radius_m);
-  ROOMEX_CONFIG_FIELD(r, o, threads);
-}
-
-void ReadFields(StrictMapReader& r, DenseOptions* o) {
-  ROOMEX_CONFIG_FIELD(r, o, voxel_size_m);
-}
-
-#undef ROOMEX_CONFIG_FIELD
 
 // Runs `validate`, turning std::invalid_argument into a ConfigError of `origin`. The
 // message should name the field as "<section>.<field>"; a bare field name gets the
@@ -459,15 +315,31 @@ SensorOptions LoadSensorFile(const std::string& path) {
   return ParseSensor(ParseYaml(ReadFileText(path), path), path, "");
 }
 
+// The sensors bundled with roomex (configs/sensors/ of the source tree).
+fs::path BundledSensorDir() {
+#ifdef ROOMEX_SOURCE_DIR
+  return fs::path(ROOMEX_SOURCE_DIR) / "configs" / "sensors";
+#else
+  return {};
+#endif
+}
+
 // `sensor: NAME` names a file relative to the config's directory, or in its sensors/
-// folder (".yaml" appended when NAME has no extension).
+// folder, or in the bundled configs/sensors/ (".yaml" appended when NAME has no
+// extension), so that a config copied elsewhere still finds the bundled sensors.
 std::string ResolveSensorFile(const std::string& name, const std::string& base_dir,
                               const ValueReader& value, const YAML::Node& node) {
   if (name.empty()) value.Fail("empty sensor file name", node);
   const fs::path base = base_dir.empty() ? fs::path(".") : fs::path(base_dir);
-  fs::path in_sensors = base / "sensors" / name;
-  if (!in_sensors.has_extension()) in_sensors += ".yaml";
-  const std::vector<fs::path> candidates = {base / name, in_sensors};
+  auto with_extension = [&name](const fs::path& dir) {
+    fs::path p = dir / name;
+    if (!p.has_extension()) p += ".yaml";
+    return p;
+  };
+  std::vector<fs::path> candidates = {base / name, with_extension(base / "sensors")};
+  const fs::path bundled = BundledSensorDir();
+  if (!bundled.empty() && fs::path(name).is_relative())
+    candidates.push_back(with_extension(bundled));
   std::error_code ec;
   for (const fs::path& p : candidates) {
     if (fs::is_regular_file(p, ec)) return p.lexically_normal().string();
@@ -480,6 +352,40 @@ std::string ResolveSensorFile(const std::string& name, const std::string& base_d
 }
 
 }  // namespace
+
+namespace {
+// Edit distance (insert, delete, substitute), for "did you mean ...?".
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + cost});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string ClosestName(const std::string& key, const std::vector<std::string>& known) {
+  std::string best;
+  std::size_t best_distance = std::string::npos;
+  for (const std::string& k : known) {
+    const std::size_t d = EditDistance(key, k);
+    if (d < best_distance) {
+      best_distance = d;
+      best = k;
+    }
+  }
+  const std::size_t limit = std::max<std::size_t>(2, std::max(key.size(), best.size()) / 3);
+  return best_distance <= limit ? best : "";
+}
 
 PipelineOptions ParsePipelineConfig(const std::string& yaml_text, const std::string& origin,
                                     const std::string& base_dir) {
@@ -502,18 +408,10 @@ PipelineOptions ParsePipelineConfig(const std::string& yaml_text, const std::str
       top.Value("sensor").Expected("a sensor file name or a map of sensor keys", s);
     }
   }
-  ReadSection(top, "slice", &options.slice);
-  ReadSection(top, "vectorize", &options.vectorize);
-  ReadSection(top, "polygon", &options.polygon);
-  ReadSection(top, "grid", &options.grid);
-  ReadSection(top, "plan", &options.plan);
-  ReadSection(top, "nbv2d", &options.nbv2d);
-  ReadSection(top, "rooms", &options.rooms);
-  ReadSection(top, "voxel", &options.voxel);
-  ReadSection(top, "body", &options.body);
-  ReadSection(top, "nbv3d", &options.nbv3d);
-  ReadSection(top, "dense", &options.dense);
-  ReadSection(top, "explore", &options.explore);
+  options.VisitSections([&top](const char* key, auto& section) {
+    if constexpr (!std::is_same_v<std::decay_t<decltype(section)>, SensorOptions>)
+      ReadSection(top, key, &section);
+  });
   top.Finish();
 
   ValidateAs(origin, "", [&options] { options.Validate(); });

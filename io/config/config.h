@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "pipeline/explorer.h"
 #include "stages/sensor.h"
@@ -23,5 +24,9 @@ SensorOptions LoadSensorConfig(const std::string& path);
 // Parses YAML text (for tests); `origin` names it in errors, `base_dir` resolves files.
 PipelineOptions ParsePipelineConfig(const std::string& yaml_text, const std::string& origin,
                                     const std::string& base_dir);
+
+// The name of `known` closest to `name` (edit distance), or "" when none is close enough
+// to be a typo: for "did you mean ...?" in config and command-line errors.
+std::string ClosestName(const std::string& name, const std::vector<std::string>& known);
 
 }  // namespace roomex::io

@@ -1,10 +1,10 @@
-#include "io/pcap.h"
+#include "io/drivers/pcap.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "io/frame.h"
+#include "io/formats/bytes.h"
 
 namespace roomex::io {
 namespace {

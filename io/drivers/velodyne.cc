@@ -1,4 +1,4 @@
-#include "io/velodyne.h"
+#include "io/drivers/velodyne.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "io/frame.h"
-#include "io/pcap.h"
+#include "io/formats/bytes.h"
+#include "io/drivers/pcap.h"
 
 namespace roomex::io {
 namespace {

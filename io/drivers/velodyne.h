@@ -29,7 +29,7 @@
 #include <string_view>
 #include <vector>
 
-#include "io/socket.h"
+#include "io/net/socket.h"
 #include "stages/types.h"
 
 namespace roomex::io {

@@ -1,29 +1,20 @@
-#include "io/model_export.h"
-
-#include <pcl/io/pcd_io.h>
+#include "io/formats/model_export.h"
 
 #include <stdexcept>
 
-#include "io/ply.h"
-#include "io/run_folder.h"
+#include "io/formats/octomap_export.h"
+#include "io/formats/pcd.h"
+#include "io/formats/ply.h"
 
 namespace roomex::io {
 
 void WriteCloudPly(const std::string& path, const Cloud& cloud) {
-  const std::string tmp = path + ".tmp";
-  WritePlyBinary(tmp, cloud);  // x y z only: PCL's writer adds a camera element
-  CommitFileAtomic(tmp, path);
+  WritePlyBinary(path, cloud);  // x y z only: PCL's writer adds a camera element
 }
 
 void WriteCloudPcd(const std::string& path, const Cloud& cloud) {
-  const std::string tmp = path + ".tmp";
-  Cloud c = cloud;
-  c.width = static_cast<std::uint32_t>(c.size());
-  c.height = 1;
-  if (c.empty()) throw std::runtime_error(path + ": the dense model is empty");
-  if (pcl::io::savePCDFileBinary(tmp, c) != 0)
-    throw std::runtime_error(path + ": cannot write the PCD file");
-  CommitFileAtomic(tmp, path);
+  if (cloud.empty()) throw std::runtime_error(path + ": the dense model is empty");
+  WritePcd(path, cloud, Eigen::Isometry3d::Identity(), PcdDataFormat::kBinary);
 }
 
 BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOptions& voxel,
@@ -36,8 +27,8 @@ BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOpti
   info.dims = model.dims();
   info.counts = model.CountInFootprint();
   info.bytes = model.MemoryBytes();
-  model.WriteColorTree(ot_path);
-  model.WriteBinaryTree(bt_path);
+  WriteColorTree(ot_path, model);
+  WriteBinaryTree(bt_path, model);
   return info;
 }
 

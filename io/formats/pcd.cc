@@ -1,4 +1,4 @@
-#include "io/pcd.h"
+#include "io/formats/pcd.h"
 
 #include <charconv>
 #include <cstring>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "io/run_folder.h"
+#include "io/formats/atomic_file.h"
 
 namespace roomex::io {
 namespace fs = std::filesystem;

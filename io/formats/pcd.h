@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "io/pcd_header.h"
+#include "io/formats/pcd_header.h"
 #include "stages/types.h"
 
 namespace roomex::io {

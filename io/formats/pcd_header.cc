@@ -1,4 +1,4 @@
-#include "io/pcd_header.h"
+#include "io/formats/pcd_header.h"
 
 #include <algorithm>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "io/ply.h"
+#include "io/formats/ply.h"
 
 #include <algorithm>
 #include <charconv>
@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "io/run_folder.h"
+#include "io/formats/atomic_file.h"
 
 namespace roomex::io {
 namespace {

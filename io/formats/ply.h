@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "io/pcd_header.h"  // FormatError
+#include "io/formats/pcd_header.h"  // FormatError
 #include "stages/types.h"
 
 namespace roomex::io {

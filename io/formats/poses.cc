@@ -1,4 +1,4 @@
-#include "io/poses.h"
+#include "io/formats/poses.h"
 
 #include <Eigen/SVD>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "io/run_folder.h"
+#include "io/formats/atomic_file.h"
 
 namespace roomex::io {
 namespace {
@@ -261,6 +261,15 @@ UosScan Read3dtkScan(const std::string& path) {
   scan.points_sensor->height = 1;
   scan.points_sensor->is_dense = true;
   return scan;
+}
+
+std::string KittiPoseLine(const Eigen::Isometry3d& T) {
+  std::ostringstream os;
+  os << std::setprecision(17);
+  const Eigen::Matrix<double, 3, 4> m = T.matrix().topRows<3>();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) os << (r || c ? " " : "") << m(r, c);
+  return os.str();
 }
 
 }  // namespace roomex::io

@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "io/pcd_header.h"  // FormatError
+#include "io/formats/pcd_header.h"  // FormatError
 #include "stages/types.h"
 
 namespace roomex::io {
@@ -82,5 +82,8 @@ struct UosScan {
 };
 // A scanNNN.3d file. Throws FormatError naming the line.
 UosScan Read3dtkScan(const std::string& path);
+
+// KITTI pose line: 12 numbers, row-major 3x4 [R | t], 17 significant digits.
+std::string KittiPoseLine(const Eigen::Isometry3d& T);
 
 }  // namespace roomex::io

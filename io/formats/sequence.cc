@@ -1,4 +1,4 @@
-#include "io/sequence.h"
+#include "io/formats/sequence.h"
 
 #include <algorithm>
 #include <cctype>
@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "io/pcd.h"
-#include "io/ply.h"
-#include "io/poses.h"
+#include "io/formats/pcd.h"
+#include "io/formats/ply.h"
+#include "io/formats/poses.h"
 
 namespace roomex::io {
 namespace fs = std::filesystem;

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "io/pcd_header.h"  // FormatError
+#include "io/formats/pcd_header.h"  // FormatError
 #include "stages/types.h"
 
 namespace roomex::io {

@@ -1,4 +1,4 @@
-#include "io/frame.h"
+#include "io/net/frame.h"
 
 #include <algorithm>
 #include <array>
@@ -34,30 +34,6 @@ uint32_t Crc32(std::string_view bytes, uint32_t crc) {
   uint32_t c = ~crc;
   for (const char ch : bytes) c = table[(c ^ static_cast<uint8_t>(ch)) & 0xFFu] ^ (c >> 8);
   return ~c;
-}
-
-uint16_t LoadLe16(const char* p) {
-  const auto* u = reinterpret_cast<const unsigned char*>(p);
-  return static_cast<uint16_t>(u[0] | (u[1] << 8));
-}
-uint32_t LoadLe32(const char* p) {
-  const auto* u = reinterpret_cast<const unsigned char*>(p);
-  return static_cast<uint32_t>(u[0]) | (static_cast<uint32_t>(u[1]) << 8) |
-         (static_cast<uint32_t>(u[2]) << 16) | (static_cast<uint32_t>(u[3]) << 24);
-}
-uint64_t LoadLe64(const char* p) {
-  return static_cast<uint64_t>(LoadLe32(p)) | (static_cast<uint64_t>(LoadLe32(p + 4)) << 32);
-}
-void AppendLe16(uint16_t v, std::string* out) {
-  out->push_back(static_cast<char>(v & 0xFF));
-  out->push_back(static_cast<char>(v >> 8));
-}
-void AppendLe32(uint32_t v, std::string* out) {
-  for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-}
-void AppendLe64(uint64_t v, std::string* out) {
-  AppendLe32(static_cast<uint32_t>(v), out);
-  AppendLe32(static_cast<uint32_t>(v >> 32), out);
 }
 
 const char* ToString(MessageType t) {

@@ -17,6 +17,8 @@
 // 4 GB is refused after 16 bytes. Every refusal has its own FrameError code.
 #pragma once
 
+#include "io/formats/bytes.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -121,13 +123,5 @@ class FrameDecoder {
   FrameError error_ = FrameError::kOk;
   std::string error_message_;
 };
-
-// Reads a little-endian integer at `p` (no alignment needed).
-uint16_t LoadLe16(const char* p);
-uint32_t LoadLe32(const char* p);
-uint64_t LoadLe64(const char* p);
-void AppendLe16(uint16_t v, std::string* out);
-void AppendLe32(uint32_t v, std::string* out);
-void AppendLe64(uint64_t v, std::string* out);
 
 }  // namespace roomex::io

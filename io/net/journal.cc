@@ -1,4 +1,4 @@
-#include "io/journal.h"
+#include "io/net/journal.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "io/frame.h"
-#include "io/messages.h"
+#include "io/net/frame.h"
+#include "io/net/messages.h"
 
 namespace roomex::io {
 namespace {

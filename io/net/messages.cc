@@ -1,11 +1,11 @@
-#include "io/messages.h"
+#include "io/net/messages.h"
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "io/frame.h"
+#include "io/net/frame.h"
 
 namespace roomex::io {
 namespace {

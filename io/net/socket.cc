@@ -1,4 +1,4 @@
-#include "io/socket.h"
+#include "io/net/socket.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>

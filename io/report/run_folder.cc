@@ -1,6 +1,6 @@
-#include "io/run_folder.h"
+#include "io/report/run_folder.h"
 
-#include <pcl/io/pcd_io.h>
+#include "io/formats/pcd.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -47,54 +47,6 @@ std::map<std::string, TimingSummary> SummarizeTimes(const std::vector<StageTimes
   return out;
 }
 
-void CommitFileAtomic(const std::string& tmp, const std::string& path) {
-  const int fd = ::open(tmp.c_str(), O_RDONLY);
-  if (fd < 0 || ::fsync(fd) != 0) {
-    if (fd >= 0) ::close(fd);
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot sync the temporary file");
-  }
-  ::close(fd);
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": rename failed: " + ec.message());
-  }
-  // Make the rename itself durable.
-  const std::string parent = fs::path(path).parent_path().empty()
-                                 ? std::string(".")
-                                 : fs::path(path).parent_path().string();
-  const int dfd = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
-}
-
-void WriteFileAtomic(const std::string& path, const std::string& text) {
-  // A name of this process's own, so two writers of one path never share a temporary.
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw std::runtime_error(path + ": cannot open for writing");
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
-                    std::fflush(f) == 0;
-    std::fclose(f);
-    if (!ok) throw std::runtime_error(path + ": write failed");
-  }
-  CommitFileAtomic(tmp, path);
-}
-
-std::string KittiPoseLine(const Eigen::Isometry3d& T) {
-  std::ostringstream os;
-  os << std::setprecision(17);
-  const Eigen::Matrix<double, 3, 4> m = T.matrix().topRows<3>();
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) os << (r || c ? " " : "") << m(r, c);
-  return os.str();
-}
-
 RunFolder::RunFolder(const std::string& dir, const std::string& latest_link) : dir_(dir) {
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "scans", ec);
@@ -120,29 +72,17 @@ std::string RunFolder::ModelPath(const std::string& name) const {
   return (fs::path(dir_) / "model" / name).string();
 }
 
-void RunFolder::WriteScan(const Scan& scan) {
+std::string RunFolder::ScanPath(int scan_id) const {
   char name[64];
-  std::snprintf(name, sizeof(name), "scan_%06d.pcd", scan.id);
-  Cloud cloud = scan.points_sensor ? *scan.points_sensor : Cloud();
-  cloud.width = static_cast<std::uint32_t>(cloud.size());
-  cloud.height = 1;
-  const Eigen::Vector3d t = scan.T_world_sensor.translation();
-  cloud.sensor_origin_ = Eigen::Vector4f(t.x(), t.y(), t.z(), 0.0f);
-  cloud.sensor_orientation_ = Eigen::Quaternionf(scan.T_world_sensor.rotation().cast<float>());
-  const std::string path = (fs::path(dir_) / "scans" / name).string();
-  if (cloud.empty()) {
-    // PCL refuses to write an empty cloud; write the header by hand so that the
-    // sequence keeps one file per scan.
-    std::ostringstream os;
-    os << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
-          "TYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nVIEWPOINT "
-       << t.x() << " " << t.y() << " " << t.z() << " " << cloud.sensor_orientation_.w() << " "
-       << cloud.sensor_orientation_.x() << " " << cloud.sensor_orientation_.y() << " "
-       << cloud.sensor_orientation_.z() << "\nPOINTS 0\nDATA binary\n";
-    WriteFileAtomic(path, os.str());
-  } else if (pcl::io::savePCDFileBinary(path, cloud) != 0) {
-    throw std::runtime_error(path + ": cannot write the scan");
-  }
+  std::snprintf(name, sizeof(name), "scan_%06d.pcd", scan_id);
+  return (fs::path(dir_) / "scans" / name).string();
+}
+
+void RunFolder::WriteScan(const Scan& scan) {
+  const std::string path = ScanPath(scan.id);
+  // The project's own writer: VIEWPOINT to 17 digits, empty clouds too, atomic.
+  WritePcd(path, scan.points_sensor ? *scan.points_sensor : Cloud(), scan.T_world_sensor,
+           PcdDataFormat::kBinary);
   poses_ << KittiPoseLine(scan.T_world_sensor) << "\n";
   poses_.flush();
 }
@@ -192,7 +132,9 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
               {"frontier", r.frontier},
               {"rejected_collision", r.rejected_collision},
               {"rejected_unreachable", r.rejected_unreachable},
-              {"room_done", r.room_done}};
+              {"room_done", r.room_done},
+              {"outcome", ToString(r.outcome)},
+              {"best_visible", r.best_visible}};
     if (r.best >= 0) {
       const Candidate3d& b = r.candidates[r.best];
       n["best"] = {{"position", {b.sensor_world.x(), b.sensor_world.y(), b.sensor_world.z()}},
@@ -247,12 +189,14 @@ void RunFolder::WriteReport(const RunReport& r) const {
     progress.push_back({{"id", static_cast<int>(i)},
                         {"status", ToString(p.status)},
                         {"scans_3d", p.scans_3d},
+                        {"replans_3d", p.replans_3d},
                         {"scans_integrated", p.scans_integrated},
                         {"unseen_at_start", p.unseen_at_start},
                         {"unseen_at_end", p.unseen_at_end},
                         {"potential_seen_at_end", p.potential_seen_at_end},
+                        {"best_visible_at_end", p.best_visible_at_end},
                         {"model_bytes", p.model_bytes},
-                        {"closed_because", p.closed_because}});
+                        {"closed_because", ToString(p.closed_because)}});
   }
   j["room_3d"] = progress;
   j["scans_3d"] = r.scans_3d;

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "io/formats/atomic_file.h"
+#include "io/formats/poses.h"
 #include "pipeline/explorer.h"
 #include "stages/rooms.h"
 
@@ -70,6 +72,8 @@ class RunFolder {
   std::string FigurePath(const std::string& name) const;
   std::string ModelPath(const std::string& name) const;  // model/<name>, created on demand
   void WriteScan(const Scan& scan);
+  // scans/scan_NNNNNN.pcd of a scan id (where WriteScan puts it).
+  std::string ScanPath(int scan_id) const;
   // One line of decisions.jsonl: the robot's pose, the mode, every candidate with both
   // terms of eq. 3, the chosen goal (or done), and the reason.
   void AppendDecision(const Decision& d, const Pose2& robot, const std::string& outcome);
@@ -80,14 +84,5 @@ class RunFolder {
   std::ofstream poses_;
   std::ofstream decisions_;
 };
-
-// Writes `text` to `path` through a temporary file and a rename, so a reader never sees
-// half a file. Throws std::runtime_error naming the path.
-void WriteFileAtomic(const std::string& path, const std::string& text);
-// Syncs the finished temporary file `tmp`, renames it to `path` and syncs the folder.
-void CommitFileAtomic(const std::string& tmp, const std::string& path);
-
-// KITTI pose line (12 numbers, row-major 3x4).
-std::string KittiPoseLine(const Eigen::Isometry3d& T);
 
 }  // namespace roomex::io

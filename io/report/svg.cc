@@ -1,10 +1,10 @@
-#include "io/svg.h"
+#include "io/report/svg.h"
 
 #include <cmath>
 #include <iomanip>
 #include <sstream>
 
-#include "io/run_folder.h"
+#include "io/report/run_folder.h"
 
 namespace roomex::io {
 namespace {

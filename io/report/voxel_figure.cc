@@ -1,11 +1,11 @@
-#include "io/voxel_figure.h"
+#include "io/report/voxel_figure.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
 
-#include "io/run_folder.h"
+#include "io/report/run_folder.h"
 
 namespace roomex::io {
 namespace {

@@ -1,10 +1,12 @@
-#include "io/config.h"
+#include "io/config/config.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace roomex::io {
@@ -283,6 +285,91 @@ TEST(ConfigTest, MissingFileIsAnError) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadSensorConfig(path), ConfigError);
+}
+
+}  // namespace
+}  // namespace roomex::io
+
+namespace roomex::io {
+namespace {
+
+// configs/default.yaml says "copy this file and change what you need": a copy elsewhere
+// must still find the bundled sensor it names.
+TEST(ConfigTest, ACopiedConfigFindsTheBundledSensor) {
+  const fs::path dir = MakeTempDir("copied");
+  fs::copy_file(fs::path(ROOMEX_SOURCE_DIR) / "configs" / "default.yaml", dir / "mine.yaml");
+  const PipelineOptions o = LoadPipelineConfig((dir / "mine.yaml").string());
+  EXPECT_EQ(o.sensor.name, "scanner360");
+  // A sensor file beside the config still wins over the bundled one.
+  WriteFile(dir / "sensors" / "scanner360.yaml", "name: local360\n");
+  EXPECT_EQ(LoadPipelineConfig((dir / "mine.yaml").string()).sensor.name, "local360");
+}
+
+// Records where each visited field lies in its struct.
+struct FieldLayout {
+  const char* base = nullptr;
+  std::vector<std::pair<std::size_t, std::size_t>> spans;  // offset, size
+  std::vector<std::size_t> aligns;
+  std::vector<std::string> names;
+  template <typename T>
+  void operator()(const char* key, T& field) {
+    spans.emplace_back(reinterpret_cast<const char*>(&field) - base, sizeof(T));
+    aligns.push_back(alignof(T));
+    names.push_back(key);
+  }
+};
+
+// The size the struct would have if it held exactly the visited fields: fields laid out
+// in offset order with their alignments, the end rounded up to the largest alignment.
+template <typename Options>
+void ExpectVisitorCoversEveryField(const char* section) {
+  Options o;
+  FieldLayout layout;
+  layout.base = reinterpret_cast<const char*>(&o);
+  o.VisitFields(layout);
+  std::vector<std::size_t> order(layout.spans.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return layout.spans[a].first < layout.spans[b].first; });
+  std::size_t end = 0, max_align = 1;
+  for (std::size_t i : order) {
+    const std::size_t align = layout.aligns[i];
+    max_align = std::max(max_align, align);
+    end = (end + align - 1) / align * align;
+    EXPECT_EQ(layout.spans[i].first, end)
+        << section << "." << layout.names[i] << ": a field before it is not visited";
+    end = layout.spans[i].first + layout.spans[i].second;
+  }
+  end = (end + max_align - 1) / max_align * max_align;
+  EXPECT_EQ(end, sizeof(Options)) << section << ": a field at the end is not visited";
+  // And every visited field is a key the config reader takes.
+  for (const std::string& name : layout.names)
+    EXPECT_EQ(ParseError(std::string(section) + ":\n  " + name + ": ~\n").find("unknown key"),
+              std::string::npos)
+        << section << "." << name;
+}
+
+struct SectionSizes {
+  std::size_t covered = 0;
+  template <typename T>
+  void operator()(const char*, T&) {
+    covered += sizeof(T);
+  }
+};
+
+TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
+  PipelineOptions all;
+  int sections = 0;
+  all.VisitSections([&sections](const char* key, auto& section) {
+    ExpectVisitorCoversEveryField<std::decay_t<decltype(section)>>(key);
+    ++sections;
+  });
+  EXPECT_EQ(sections, 14);
+  // PipelineOptions itself: every member is a visited section.
+  SectionSizes sl;
+  all.VisitSections(sl);
+  EXPECT_LE(sizeof(PipelineOptions) - sl.covered, 64u)
+      << "PipelineOptions holds a member that is not a visited section";
 }
 
 }  // namespace

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "io/pcap.h"
-#include "io/velodyne.h"
+#include "io/drivers/pcap.h"
+#include "io/drivers/velodyne.h"
 
 namespace roomex::io::synthetic_velodyne {
 

@@ -1,4 +1,4 @@
-#include "io/velodyne.h"
+#include "io/drivers/velodyne.h"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <random>
 #include <thread>
 
-#include "io/pcap.h"
-#include "tests/io/velodyne_room.h"
+#include "io/drivers/pcap.h"
+#include "tests/io/drivers/velodyne_room.h"
 
 namespace roomex::io {
 namespace {

@@ -9,7 +9,7 @@
 #include <random>
 #include <string>
 
-#include "io/pcd_header.h"  // FormatError
+#include "io/formats/pcd_header.h"  // FormatError
 #include "stages/types.h"
 
 namespace roomex::io::test {

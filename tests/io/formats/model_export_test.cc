@@ -1,7 +1,7 @@
-#include "io/model_export.h"
+#include "io/formats/model_export.h"
 
-#include "io/pcd.h"
-#include "io/ply.h"
+#include "io/formats/pcd.h"
+#include "io/formats/ply.h"
 
 #include <gtest/gtest.h>
 #include <octomap/ColorOcTree.h>

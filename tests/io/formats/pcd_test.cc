@@ -1,4 +1,4 @@
-#include "io/pcd.h"
+#include "io/formats/pcd.h"
 
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
@@ -10,7 +10,7 @@
 #include <limits>
 #include <random>
 
-#include "tests/io/format_test_util.h"
+#include "tests/io/formats/format_test_util.h"
 
 namespace roomex::io {
 namespace {

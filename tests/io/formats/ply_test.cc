@@ -1,11 +1,11 @@
-#include "io/ply.h"
+#include "io/formats/ply.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
 
-#include "tests/io/format_test_util.h"
+#include "tests/io/formats/format_test_util.h"
 
 namespace roomex::io {
 namespace {

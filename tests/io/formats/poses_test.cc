@@ -1,4 +1,4 @@
-#include "io/poses.h"
+#include "io/formats/poses.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <random>
 #include <sstream>
 
-#include "tests/io/format_test_util.h"
+#include "tests/io/formats/format_test_util.h"
 
 namespace roomex::io {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/frame.h"
+#include "io/net/frame.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "io/journal.h"
+#include "io/net/journal.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -9,9 +9,9 @@
 #include <fstream>
 #include <random>
 
-#include "io/frame.h"
-#include "io/messages.h"
-#include "tests/io/test_scans.h"
+#include "io/net/frame.h"
+#include "io/net/messages.h"
+#include "tests/io/formats/test_scans.h"
 
 namespace roomex::io {
 namespace {

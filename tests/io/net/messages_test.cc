@@ -1,4 +1,4 @@
-#include "io/messages.h"
+#include "io/net/messages.h"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +6,8 @@
 #include <limits>
 #include <random>
 
-#include "io/frame.h"
-#include "tests/io/test_scans.h"
+#include "io/net/frame.h"
+#include "tests/io/formats/test_scans.h"
 
 namespace roomex::io {
 namespace {

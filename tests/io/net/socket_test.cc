@@ -1,8 +1,8 @@
-#include "io/socket.h"
+#include "io/net/socket.h"
 
 #include <gtest/gtest.h>
 
-#include "io/frame.h"
+#include "io/net/frame.h"
 
 namespace roomex::io {
 namespace {

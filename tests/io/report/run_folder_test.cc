@@ -1,4 +1,4 @@
-#include "io/run_folder.h"
+#include "io/report/run_folder.h"
 
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "io/svg.h"
+#include "io/report/svg.h"
 
 namespace roomex::io {
 namespace {

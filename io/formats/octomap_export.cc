@@ -1,0 +1,63 @@
+#include "io/formats/octomap_export.h"
+
+#include <octomap/ColorOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <ostream>
+#include <stdexcept>
+
+#include "io/formats/atomic_file.h"
+
+namespace roomex::io {
+
+void WriteColorTree(const std::string& path, const VoxelModel& model,
+                    const std::vector<VoxelIndex>& candidates) {
+  const Eigen::Vector3i& dims = model.dims();
+  octomap::ColorOcTree out(model.voxel_size_m());
+  const float occupied = out.getClampingThresMaxLog();
+  const float empty = out.getClampingThresMinLog();
+  std::vector<std::uint8_t> is_candidate(
+      static_cast<std::size_t>(dims.x()) * dims.y() * dims.z(), 0);
+  for (const VoxelIndex& v : candidates)
+    if (model.Inside(v)) is_candidate[model.Linear(v)] = 1;
+  for (int z = 0; z < dims.z(); ++z)
+    for (int y = 0; y < dims.y(); ++y)
+      for (int x = 0; x < dims.x(); ++x) {
+        if (!model.InFootprint(x, y)) continue;
+        const VoxelIndex v(x, y, z);
+        const Eigen::Vector3d c = model.Center(v);
+        octomap::OcTreeKey k;
+        if (!out.coordToKeyChecked(c.x(), c.y(), c.z(), k)) continue;
+        switch (model.State(v)) {
+          case VoxelState::kOccupied:
+            out.updateNode(k, occupied, true);
+            out.setNodeColor(k, 220, 30, 30);
+            break;
+          case VoxelState::kEmpty:
+            out.updateNode(k, empty, true);
+            if (is_candidate[model.Linear(v)]) out.setNodeColor(k, 40, 80, 230);
+            else out.setNodeColor(k, 255, 255, 255);
+            break;
+          case VoxelState::kUnseen:
+            out.setNodeValue(k, 0.0f, true);
+            out.setNodeColor(k, 40, 200, 60);
+            break;
+        }
+      }
+  WriteFileAtomicStream(path, [&out, &path](std::ostream& s) {
+    if (!out.write(s)) throw std::runtime_error(path + ": cannot write the colour octree");
+  });
+}
+
+void WriteBinaryTree(const std::string& path, const VoxelModel& model) {
+  // A copy at maximum likelihood, pruned, as OcTree::writeBinary makes it (that call
+  // would change the model's own tree).
+  octomap::OcTree tree(model.octree());
+  tree.toMaxLikelihood();
+  tree.prune();
+  WriteFileAtomicStream(path, [&tree, &path](std::ostream& s) {
+    if (!tree.writeBinaryConst(s)) throw std::runtime_error(path + ": cannot write the octree");
+  });
+}
+
+}  // namespace roomex::io

@@ -1,0 +1,104 @@
+#include "io/formats/octomap_export.h"
+
+#include <gtest/gtest.h>
+#include <octomap/ColorOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "tests/stages/synthetic.h"
+
+namespace roomex::io {
+namespace {
+
+// Room [0.1,4.1] x [0.1,3.1] x [0,2.5] (walls through voxel centres at 0.2 m), scanned
+// once from (2.1, 1.6).
+VoxelModel ScannedBoxRoom() {
+  test::BoxWorld w;
+  w.room = Eigen::AlignedBox3d(Eigen::Vector3d(0.1, 0.1, 0), Eigen::Vector3d(4.1, 3.1, 2.5));
+  VoxelModel m(VoxelOptions{}, Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0.0),
+                                                   Eigen::Vector3d(4.5, 3.5, 2.8)));
+  m.Integrate(test::BoxWorldScan(w, {2.1, 1.6}, SensorOptions{}));
+  return m;
+}
+
+TEST(OctomapExportTest, ColourTreeAndBinaryTreeReadBackWithTheSameStates) {
+  const VoxelModel m = ScannedBoxRoom();
+  const std::string ot = ::testing::TempDir() + "/room.ot";
+  const std::string bt = ::testing::TempDir() + "/room.bt";
+  const VoxelIndex candidate(10, 7, 5);
+  ASSERT_EQ(m.State(candidate), VoxelState::kEmpty);
+  WriteColorTree(ot, m, {candidate});
+  WriteBinaryTree(bt, m);
+
+  std::unique_ptr<octomap::AbstractOcTree> read(octomap::AbstractOcTree::read(ot));
+  ASSERT_NE(read, nullptr);
+  auto* color = dynamic_cast<octomap::ColorOcTree*>(read.get());
+  ASSERT_NE(color, nullptr);
+  octomap::OcTree binary(0.1);
+  ASSERT_TRUE(binary.readBinary(bt));
+  EXPECT_DOUBLE_EQ(binary.getResolution(), 0.2);
+  int mismatches = 0;
+  for (int z = 0; z < m.dims().z(); ++z)
+    for (int y = 0; y < m.dims().y(); ++y)
+      for (int x = 0; x < m.dims().x(); ++x) {
+        const Eigen::Vector3d c = m.Center({x, y, z});
+        const octomap::point3d p(c.x(), c.y(), c.z());
+        const octomap::ColorOcTreeNode* n = color->search(p);
+        ASSERT_NE(n, nullptr);
+        const octomap::ColorOcTreeNode::Color col = n->getColor();
+        const octomap::OcTreeNode* b = binary.search(p);
+        switch (m.State({x, y, z})) {
+          case VoxelState::kOccupied:
+            mismatches += !(col.r == 220 && color->isNodeOccupied(n));
+            mismatches += !(b != nullptr && binary.isNodeOccupied(b));
+            break;
+          case VoxelState::kEmpty: {
+            const bool cand = VoxelIndex(x, y, z) == candidate;
+            mismatches += !(col.b == (cand ? 230 : 255) && !color->isNodeOccupied(n));
+            mismatches += !(b != nullptr && !binary.isNodeOccupied(b));
+            break;
+          }
+          case VoxelState::kUnseen:
+            mismatches += !(col.g == 200 && n->getOccupancy() == 0.5);
+            mismatches += b != nullptr;
+            break;
+        }
+      }
+  EXPECT_EQ(mismatches, 0);
+}
+
+// The exports used to swap std::cout's buffer for null while OctoMap wrote (a data race
+// with serve's network threads, and a dead stream after an exception). They must leave
+// the console alone: same buffer, nothing printed, the stream still good.
+TEST(OctomapExportTest, WritesNothingToTheConsoleAndLeavesCoutUntouched) {
+  const VoxelModel m = ScannedBoxRoom();
+  std::ostringstream captured;
+  std::streambuf* original = std::cout.rdbuf(captured.rdbuf());
+  WriteColorTree(::testing::TempDir() + "/quiet.ot", m);
+  WriteBinaryTree(::testing::TempDir() + "/quiet.bt", m);
+  std::streambuf* during = std::cout.rdbuf(original);
+  EXPECT_EQ(during, captured.rdbuf());
+  EXPECT_EQ(captured.str(), "");
+  EXPECT_TRUE(std::cout.good());
+}
+
+TEST(OctomapExportTest, AFailedWriteNamesTheFileAndLeavesNoTemporary) {
+  const VoxelModel m = ScannedBoxRoom();
+  const std::string dir = ::testing::TempDir() + "/no_such_dir_for_export";
+  std::filesystem::remove_all(dir);
+  try {
+    WriteBinaryTree(dir + "/room.bt", m);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(dir + "/room.bt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("No such file"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+}  // namespace
+}  // namespace roomex::io

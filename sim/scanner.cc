@@ -8,7 +8,7 @@
 
 namespace roomex::sim {
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = kDegToRad;
 
 std::vector<Eigen::Vector3f> RayDirections(const SensorOptions& s) {
   std::vector<Eigen::Vector3f> dirs;

@@ -67,7 +67,6 @@
 namespace roomex::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kSlabThickness_m = 0.1;     // floor and ceiling slabs
 constexpr double kSlabMargin_m = 0.5;        // slabs extend this beyond the walls
 constexpr double kDoorTolerance_m = 0.01;    // door centre to centreline, beyond t/2

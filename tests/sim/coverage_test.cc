@@ -24,6 +24,7 @@
 #include "sim/world.h"
 #include "stages/plan.h"
 #include "stages/sensor.h"
+#include "stages/types.h"
 
 namespace roomex::sim {
 namespace {
@@ -293,7 +294,7 @@ TEST(CoverageScorerTest, AgreesWithBruteForceInAnyBatchingAndAcrossMergedCopies)
   o.curve_tolerances_m = {0.02, 0.04, 0.1, 0.2, 0.3};
   // Two closed boxes, one turned by 30 degrees, and an open, two-sided slanted triangle.
   TriangleMesh mesh = BoxMesh(Box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.0, 0.7, 0.5)));
-  mesh.AddBox(Eigen::Vector3d(1.4, -0.2, 0.6), Eigen::Vector3d(0.4, 0.6, 1.2), 30.0 * 3.14159265 / 180.0);
+  mesh.AddBox(Eigen::Vector3d(1.4, -0.2, 0.6), Eigen::Vector3d(0.4, 0.6, 1.2), 30.0 * kPi / 180.0);
   TriangleMesh slanted;
   slanted.vertices = {{-0.5f, 1.0f, 0.0f}, {1.0f, 1.2f, 0.3f}, {0.2f, 1.1f, 1.4f}};
   slanted.triangles = {{0, 1, 2}};
@@ -468,7 +469,7 @@ TEST(CoverageScorerTest, TableShadowOnTheFloorIsMissedExactly) {
     int around = 0;
     constexpr int kAround = 16;
     for (int k = 0; k < kAround; ++k) {
-      const double a = 2.0 * 3.14159265358979 * k / kAround;
+      const double a = 2.0 * kPi * k / kAround;
       around += visible(p.x() + 0.12 * std::cos(a), p.y() + 0.12 * std::sin(a));
     }
     const bool near_wall = p.x() < 0.18 || p.x() > 5.82 || p.y() < 0.18 || p.y() > 3.82;

@@ -19,7 +19,6 @@
 namespace roomex::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string WorldPath(const std::string& file) {
   return std::string(ROOMEX_SOURCE_DIR) + "/data/worlds/" + file;

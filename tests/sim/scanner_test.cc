@@ -22,8 +22,7 @@
 namespace roomex::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = kDegToRad;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // box_room's inner faces (see data/worlds/box_room.yaml: walls on the centreline

@@ -23,7 +23,6 @@ namespace roomex::sim {
 namespace {
 using test::EncodePng;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string WorldPath(const std::string& file) {

@@ -19,7 +19,8 @@
 #include <vector>
 
 #include "apps/explore.h"
-#include "io/run_folder.h"
+#include "apps/flags.h"
+#include "io/report/run_folder.h"
 #include "sim/room_score.h"
 #include "sim/world.h"
 
@@ -27,32 +28,12 @@ namespace roomex::app {
 namespace fs = std::filesystem;
 namespace {
 
-#ifndef ROOMEX_SOURCE_DIR
-#define ROOMEX_SOURCE_DIR "."
-#endif
-
 using Json = nlohmann::ordered_json;
 
 constexpr int kMinGtPixels = 100;  // ground-truth regions of this many pixels or fewer are dropped
 constexpr int kFreeThreshold = 250;  // pixels above this are free (map and ground truth)
 constexpr const char* kGtSuffix = "_gt_segmentation";
 constexpr const char* kFurnituresSuffix = "_furnitures";
-
-const char* kUsage =
-    "usage: roomex bench rooms DIR --out FILE.json [options]\n"
-    "\n"
-    "  For every map NAME.png in DIR with a NAME_gt_segmentation.png beside it (and its\n"
-    "  NAME_furnitures.png variant, scored against the same ground truth): explore it in\n"
-    "  simulation with room detection on and score the detected rooms against the ground\n"
-    "  truth (precision and recall as room means and pixel-pooled, mean IoU).\n"
-    "\n"
-    "  --out FILE.json   the results (required); pictures go to <FILE stem>_figures/\n"
-    "  --config PATH     pipeline config (default configs/default.yaml)\n"
-    "  --max-scans N     stop each exploration after N scans (default: the config's)\n"
-    "  --only NAME       run only the map NAME (both variants)\n"
-    "  --no-furnitures   skip the _furnitures variants\n"
-    "  --keep-runs       keep each exploration's run folder in <FILE stem>_runs/\n"
-    "  --quiet           no per-scan progress lines\n";
 
 struct BenchArgs {
   std::string dir;
@@ -69,44 +50,6 @@ struct BenchArgs {
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-BenchArgs Parse(int argc, char** argv) {
-  if (argc < 4) throw std::invalid_argument("missing DIR");
-  BenchArgs a;
-  a.dir = argv[3];
-  if (a.dir.rfind("--", 0) == 0) throw std::invalid_argument("missing DIR before " + a.dir);
-  for (int i = 4; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(k + " needs a value");
-      return argv[++i];
-    };
-    if (k == "--out") {
-      a.out = value();
-    } else if (k == "--config") {
-      a.config = value();
-      a.config_given = true;
-    } else if (k == "--max-scans") {
-      const std::string v = value();
-      long n;
-      if (!ParseInt(v, 1, 100000, &n))
-        throw std::invalid_argument("--max-scans " + v + ": expected a whole number 1..100000");
-      a.max_scans = static_cast<int>(n);
-    } else if (k == "--only") {
-      a.only = value();
-    } else if (k == "--no-furnitures") {
-      a.furnitures = false;
-    } else if (k == "--keep-runs") {
-      a.keep_runs = true;
-    } else if (k == "--quiet") {
-      a.quiet = true;
-    } else {
-      throw std::invalid_argument("unknown option " + k);
-    }
-  }
-  if (a.out.empty()) throw std::invalid_argument("--out FILE.json is required");
-  return a;
 }
 
 // Forwards to `out`, starting every line with `prefix` (the exploration's progress lines
@@ -489,19 +432,32 @@ int Run(const BenchArgs& a) {
 }  // namespace
 
 int BenchRooms(int argc, char** argv) {
-  for (int i = 3; i < argc; ++i) {
-    const std::string k = argv[i];
-    if (k == "--help" || k == "-h") {
-      std::cout << kUsage;
-      return 0;
-    }
-  }
   BenchArgs a;
+  FlagReader f("bench rooms",
+               "For every map NAME.png in DIR with a NAME_gt_segmentation.png beside it (and "
+               "its NAME_furnitures.png variant, scored against the same ground truth): "
+               "explore it in simulation with room detection on and score the detected rooms "
+               "against the ground truth (precision and recall as room means and "
+               "pixel-pooled, mean IoU).");
+  f.Positional("DIR", "the folder of floor plans and their ground truth", &a.dir)
+      .String("--out", "FILE.json", "the results; pictures go to <FILE stem>_figures/", &a.out)
+      .Required()
+      .Value("--config", "PATH", "pipeline config (default configs/default.yaml)",
+             [&](const std::string& v) {
+               a.config = v;
+               a.config_given = true;
+             })
+      .Int("--max-scans", "N", "stop each exploration after N scans (default: the config's)", 1,
+           100000, &a.max_scans)
+      .String("--only", "NAME", "run only the map NAME (both variants)", &a.only)
+      .Switch("--no-furnitures", "skip the _furnitures variants", &a.furnitures, false)
+      .Switch("--keep-runs", "keep each exploration's run folder in <FILE stem>_runs/",
+              &a.keep_runs)
+      .Switch("--quiet", "no per-scan progress lines", &a.quiet);
   try {
-    a = Parse(argc, argv);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "roomex bench rooms: " << e.what() << "\n\n" << kUsage;
-    return 2;
+    if (!f.Parse(argc, argv, 3)) return 0;
+  } catch (const UsageError& e) {
+    return ReportMisuse(e, std::cerr);
   }
   try {
     return Run(a);

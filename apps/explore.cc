@@ -1,6 +1,5 @@
 #include "apps/explore.h"
 
-#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
@@ -15,13 +14,14 @@
 
 #include "apps/bench_rooms.h"
 #include "apps/feed.h"
+#include "apps/flags.h"
 #include "apps/process.h"
 #include "apps/serve.h"
 #include "apps/session.h"
-#include "io/config.h"
-#include "io/model_export.h"
-#include "io/svg.h"
-#include "io/voxel_figure.h"
+#include "io/config/config.h"
+#include "io/formats/model_export.h"
+#include "io/report/svg.h"
+#include "io/report/voxel_figure.h"
 #include "sim/ground_truth.h"
 #include "sim/robot.h"
 #include "sim/scanner.h"
@@ -29,20 +29,6 @@
 
 namespace roomex::app {
 namespace fs = std::filesystem;
-namespace {
-
-#ifndef ROOMEX_SOURCE_DIR
-#define ROOMEX_SOURCE_DIR "."
-#endif
-
-}  // namespace
-
-std::string Resolve(const std::string& path) {
-  if (path.empty() || fs::exists(path)) return path;
-  const fs::path alt = fs::path(ROOMEX_SOURCE_DIR) / path;
-  return fs::exists(alt) ? alt.string() : path;
-}
-
 namespace {
 
 // Grey boxes of the true world at scanner height: occupied cells merged into row runs.
@@ -143,15 +129,6 @@ void SaveOracle(const std::string& file, const sim::OracleResult& r) {
   io::WriteFileAtomic(file, out.str());
 }
 }  // namespace
-
-bool ParseInt(const std::string& s, long lo, long hi, long* out) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (errno || end == s.c_str() || *end != '\0' || v < lo || v > hi) return false;
-  *out = v;
-  return true;
-}
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -307,99 +284,60 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
 }
 
 namespace {
+// The commands; each one's options are in its --help, generated from its declarations.
 const char* kUsage =
-    "usage: roomex <command> [options]\n"
+    "usage: roomex <command> [arguments] [options]\n"
     "\n"
     "commands:\n"
-    "  explore   run a whole exploration in simulation\n"
-    "            [--world PATH]   YAML world, floor-plan PNG, STL or OBJ\n"
-    "                             (default data/worlds/office.yaml)\n"
-    "            [--config PATH]  pipeline config (default configs/default.yaml)\n"
-    "            [--mode rooms|2d|global3d]  (default rooms: 2D between rooms, 3D inside;\n"
-    "                             2d: the 2D planner alone; global3d: one 3D model of all)\n"
-    "            [--out DIR]      run folder (default runs/<timestamp>, runs/latest links it)\n"
-    "            [--max-scans N]  stop after N scans\n"
-    "            [--seed N]       seed of the simulated range noise (default 1)\n"
-    "            [--no-scan-figures]  only the final figure\n"
-    "            [--no-coverage]  do not score the model against the true surfaces\n"
-    "            [--no-oracle]    score it, but skip the oracle (scans from everywhere)\n"
-    "            [--coverage-tolerance M]  (default 2 voxel edges of the room model)\n"
-    "            [--quiet]        no progress lines\n"
-    "  bench rooms DIR --out FILE.json   score online room detection on floor plans\n"
-    "            (NAME.png with NAME_gt_segmentation.png; see --help of the command)\n"
-    "  process DIR  run a recorded scan sequence through the same pipeline\n"
-    "            [--out DIR] [--config PATH] [--mode rooms|2d|global3d] [--max-scans N]\n"
-    "            [--pose-source auto|viewpoint|kitti|tum|3dtk] [--pose-file PATH]\n"
-    "            [--floor-z M | --floor auto]  shift the world so the floor is at z = 0\n"
-    "            [--no-scan-figures] [--quiet]\n"
-    "  serve --listen HOST:PORT --out DIR   take scans from a robot's driver over TCP\n"
-    "            [--config PATH] [--mode M] [--max-scans N] [--max-queue N]\n"
-    "            [--idle-timeout-s S] [--velodyne-port P --velodyne-pose x,y,z,yaw_deg]\n"
-    "            [--port-file PATH] [--no-scan-figures] [--quiet]  (see serve --help)\n"
-    "  feed DIR --to HOST:PORT   stream a recorded sequence to serve, print the decisions\n"
-    "            [--pose-source auto|viewpoint|kitti|tum|3dtk] [--rate-hz R] [--window N]\n"
-    "  help      this text\n";
-
+    "  explore              run a whole exploration in simulation\n"
+    "  process DIR          run a recorded scan sequence through the same pipeline\n"
+    "  serve --listen HOST:PORT --out DIR\n"
+    "                       take scans from a robot's driver over TCP\n"
+    "  feed DIR --to HOST:PORT\n"
+    "                       stream a recorded sequence to serve, print the decisions\n"
+    "  bench rooms DIR --out FILE.json\n"
+    "                       score online room detection on floor plans\n"
+    "  help                 this text\n"
+    "\n"
+    "roomex <command> --help lists the command's options.\n";
 
 int Explore(int argc, char** argv) {
   ExploreArgs a;
   a.world_path = "data/worlds/office.yaml";
   a.config_path = "configs/default.yaml";
-  for (int i = 2; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) throw std::invalid_argument(k + " needs a value");
-      *v = argv[++i];
-    };
-    std::string v;
-    long n;
-    if (k == "--world") {
-      value(&a.world_path);
-    } else if (k == "--config") {
-      value(&a.config_path);
-    } else if (k == "--out") {
-      value(&a.out_dir);
-    } else if (k == "--mode") {
-      value(&v);
-      ExploreMode m;
-      if (!ParseExploreMode(v, &m))
-        throw std::invalid_argument("--mode " + v + ": expected 2d, rooms or global3d");
-      a.mode = m;
-    } else if (k == "--max-scans") {
-      value(&v);
-      if (!ParseInt(v, 1, 100000, &n))
-        throw std::invalid_argument("--max-scans " + v + ": expected a whole number 1..100000");
-      a.max_scans = static_cast<int>(n);
-    } else if (k == "--seed") {
-      value(&v);
-      if (!ParseInt(v, 0, 4294967295L, &n))
-        throw std::invalid_argument("--seed " + v + ": expected a whole number >= 0");
-      a.seed = static_cast<unsigned>(n);
-    } else if (k == "--no-scan-figures") {
-      a.figure_per_scan = false;
-    } else if (k == "--quiet") {
-      a.quiet = true;
-    } else if (k == "--coverage-tolerance") {
-      value(&v);
-      char* end = nullptr;
-      const double t = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(t > 0.0 && t <= 1.0))
-        throw std::invalid_argument("--coverage-tolerance " + v + ": expected metres in (0, 1]");
-      a.coverage_tolerance_m = t;
-    } else if (k == "--no-coverage") {
-      a.score_coverage = false;
-    } else if (k == "--no-oracle") {
-      a.oracle = false;
-    } else {
-      throw std::invalid_argument("unknown option " + k);
-    }
-  }
+  FlagReader f("explore",
+               "Runs a whole exploration in simulation: scan, decide, drive, until the "
+               "exploration is done, stuck or at its maximum of scans; writes a run folder "
+               "(report.json, figures/, model/). Exit code 0 when done, 3 otherwise.");
+  f.String("--world", "PATH", "YAML world, floor-plan PNG, STL or OBJ (default "
+                              "data/worlds/office.yaml)", &a.world_path)
+      .String("--config", "PATH", "pipeline config (default configs/default.yaml)", &a.config_path)
+      .Choice("--mode", "rooms: 2D between rooms, 3D inside; 2d: the 2D planner alone; "
+                        "global3d: one 3D model of all (default: the config's)",
+              ExploreModeChoices(), &a.mode)
+      .String("--out", "DIR", "run folder (default runs/<timestamp>, runs/latest links it)",
+              &a.out_dir)
+      .Int("--max-scans", "N", "stop after N scans (default: the config's)", 1, 100000,
+           &a.max_scans)
+      .Int("--seed", "N", "seed of the simulated range noise (default 1)", 0, 4294967295L,
+           &a.seed)
+      .Switch("--no-scan-figures", "only the final figure, no figures/scan_NNN.svg",
+              &a.figure_per_scan, false)
+      .Switch("--no-coverage", "do not score the model against the true surfaces",
+              &a.score_coverage, false)
+      .Switch("--no-oracle", "score it, but skip the oracle (scans from everywhere)", &a.oracle,
+              false)
+      .Double("--coverage-tolerance", "M",
+              "metres: a true surface sample within M of the model is covered (default 2 "
+              "voxel edges of the room model)",
+              {0.0, 1.0, /*lo_open=*/true}, &a.coverage_tolerance_m)
+      .Switch("--quiet", "no progress lines", &a.quiet);
+  if (!f.Parse(argc, argv, 2)) return 0;
   if (a.out_dir.empty()) {
     a.out_dir = (fs::path("runs") / Timestamp()).string();
     a.latest_link = (fs::path("runs") / "latest").string();
   }
-  const ExploreOutcome o = RunSimulatedExploration(a, std::cout);
-  return o.report.status == "done" ? 0 : 3;
+  return f.Run([&] { return RunSimulatedExploration(a, std::cout).report.status == "done" ? 0 : 3; });
 }
 }  // namespace
 
@@ -419,6 +357,8 @@ int Main(int argc, char** argv) {
     if (cmd == "serve") return ServeMain(argc, argv);
     if (cmd == "feed") return FeedMain(argc, argv);
     if (cmd == "bench" && argc >= 3 && std::string(argv[2]) == "rooms") return BenchRooms(argc, argv);
+  } catch (const UsageError& e) {
+    return ReportMisuse(e, std::cerr);
   } catch (const std::invalid_argument& e) {
     std::cerr << "roomex " << cmd << ": " << e.what() << "\n\n" << kUsage;
     return 2;

@@ -5,7 +5,7 @@
 #include <optional>
 #include <string>
 
-#include "io/run_folder.h"
+#include "io/report/run_folder.h"
 #include "pipeline/explorer.h"
 #include "sim/coverage.h"
 #include "sim/world.h"
@@ -44,12 +44,8 @@ struct ExploreOutcome {
 // go to `progress`. Throws std::runtime_error (or io::ConfigError) on bad input.
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress);
 
-// A path as given, or else relative to the source tree (so the program runs from anywhere).
-std::string Resolve(const std::string& path);
-// A whole number in [lo, hi], the whole string; false otherwise.
-bool ParseInt(const std::string& s, long lo, long hi, long* out);
-
-// The command line; returns the exit code.
+// The command line: dispatches to the subcommands (each parses its flags with
+// apps/flags.h); returns the exit code.
 int Main(int argc, char** argv);
 
 }  // namespace roomex::app

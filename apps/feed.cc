@@ -11,8 +11,7 @@
 #include <sstream>
 #include <thread>
 
-#include "apps/explore.h"
-#include "apps/serve.h"  // FlagReader
+#include "apps/flags.h"
 
 namespace roomex::app {
 namespace {
@@ -357,52 +356,8 @@ FeedResult RunFeed(const FeedOptions& o, std::ostream& out) {
 }
 
 namespace {
-const char* kFeedUsage =
-    "usage: roomex feed DIR --to HOST:PORT [--pose-source auto|viewpoint|kitti|tum|3dtk]\n"
-    "                   [--pose-file PATH] [--rate-hz R] [--window N] [--connect-timeout-s S]\n"
-    "                   [--idle-timeout-s S] [--no-bye] [--quiet]\n";
-
-}  // namespace
-
-int FeedMain(int argc, char** argv) {
-  FeedOptions o;
-  bool have_to = false;
-  FlagReader f(argc, argv, 2);
-  while (f.Next()) {
-    const std::string k = f.arg();
-    if (k == "--help" || k == "-h") {
-      std::cout << kFeedUsage;
-      return 0;
-    } else if (k == "--to") {
-      o.to = io::ParseEndpoint(f.Value());
-      have_to = true;
-    } else if (k == "--pose-source") {
-      o.sequence.pose_source = io::ParsePoseSource(f.Value());
-    } else if (k == "--pose-file") {
-      o.sequence.pose_file = f.Value();
-    } else if (k == "--rate-hz") {
-      o.rate_hz = f.Number(0, 10000);
-    } else if (k == "--window") {
-      o.window = static_cast<int>(f.Whole(1, 1000));
-    } else if (k == "--connect-timeout-s") {
-      o.connect_timeout_s = f.Number(0, 86400);
-    } else if (k == "--idle-timeout-s") {
-      o.idle_timeout_s = f.Number(0.1, 86400);
-      o.heartbeat_interval_s = std::min(o.heartbeat_interval_s, o.idle_timeout_s / 3);
-    } else if (k == "--no-bye") {
-      o.say_bye = false;
-    } else if (k == "--quiet") {
-      o.quiet = true;
-    } else if (!k.empty() && k[0] == '-') {
-      throw std::invalid_argument("unknown option " + k);
-    } else if (o.dir.empty()) {
-      o.dir = k;
-    } else {
-      throw std::invalid_argument("more than one folder: " + o.dir + ", " + k);
-    }
-  }
-  if (o.dir.empty()) throw std::invalid_argument("the sequence folder DIR is required");
-  if (!have_to) throw std::invalid_argument("--to HOST:PORT is required");
+// Feeds, prints the summary; the exit code.
+int Feed(const FeedOptions& o) {
   const FeedResult r = RunFeed(o, std::cout);
   std::cout << "feed: " << r.scans << " scans, " << r.accepted << " accepted, " << r.refused
             << " refused, " << r.answered << " answered, " << r.already_in_session
@@ -414,6 +369,45 @@ int FeedMain(int argc, char** argv) {
     return 1;
   }
   return r.ok() ? 0 : 3;
+}
+
+}  // namespace
+
+int FeedMain(int argc, char** argv) {
+  FeedOptions o;
+  FlagReader f("feed",
+               "The reference driver: streams a recorded sequence to `roomex serve` as a "
+               "robot's driver would, prints every decision, reconnects when the connection "
+               "drops (or the server is restarted) and resends only what the server lacks. "
+               "Exit code 0 when every scan was answered, 3 when some were refused, 1 when the "
+               "feed gave up.");
+  f.Positional("DIR", "the recorded sequence", &o.dir)
+      .Value("--to", "HOST:PORT", "the server",
+             [&](const std::string& v) { o.to = io::ParseEndpoint(v); })
+      .Required()
+      .Choice("--pose-source", "where the poses come from (default auto)", PoseSourceChoices(),
+              &o.sequence.pose_source)
+      .String("--pose-file", "PATH", "KITTI or TUM pose file (default: looked for beside the scans)",
+              &o.sequence.pose_file)
+      .Double("--rate-hz", "R", "scans per second at most (default 0: as the server answers)",
+              {0, 10000}, &o.rate_hz)
+      .Int("--window", "N", "scans sent but not yet answered, at most (default 2)", 1, 1000,
+           &o.window)
+      .Double("--connect-timeout-s", "S", "how long each (re)connection keeps trying (default 10)",
+              {0, 86400}, &o.connect_timeout_s)
+      .Double("--idle-timeout-s", "S",
+              "a server silent this long is taken as gone; the heartbeat comes at least 3 "
+              "times within it (default 30)",
+              {0.1, 86400},
+              [&](double s) {
+                o.idle_timeout_s = s;
+                o.heartbeat_interval_s = std::min(o.heartbeat_interval_s, s / 3);
+              })
+      .Switch("--no-bye", "do not end with bye (the server does not finish the session)",
+              &o.say_bye, false)
+      .Switch("--quiet", "no line per decision", &o.quiet);
+  if (!f.Parse(argc, argv, 2)) return 0;
+  return f.Run([&] { return Feed(o); });
 }
 
 }  // namespace roomex::app

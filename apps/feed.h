@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "io/frame.h"
-#include "io/messages.h"
-#include "io/sequence.h"
-#include "io/socket.h"
+#include "io/net/frame.h"
+#include "io/net/messages.h"
+#include "io/formats/sequence.h"
+#include "io/net/socket.h"
 
 namespace roomex::app {
 

@@ -15,9 +15,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "apps/explore.h"
+#include "apps/flags.h"
 #include "apps/session.h"
-#include "io/config.h"
+#include "io/config/config.h"
 
 namespace roomex::app {
 namespace fs = std::filesystem;
@@ -91,12 +91,6 @@ FloorEstimate EstimateFloorZ(const Scan& scan, const FloorOptions& options) {
 }
 
 namespace {
-
-Pose2 RobotPose(const Eigen::Isometry3d& T_world_sensor) {
-  const Eigen::Matrix3d R = T_world_sensor.rotation();
-  const Eigen::Vector3d t = T_world_sensor.translation();
-  return Pose2{t.x(), t.y(), std::atan2(R(1, 0), R(0, 0))};
-}
 
 // Drops the returns nearer to the sensor than `min_range_m`: the configured sensor would
 // not give them, and in recorded files they are the robot's own body or near-field noise
@@ -284,7 +278,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
         if (!args.quiet) progress << "  note: " << out.floor_note << "\n";
       }
     }
-    const Pose2 robot = RobotPose(s->scan.T_world_sensor);
+    const Pose2 robot = RobotPoseOf(s->scan.T_world_sensor);
     if (!positions.empty()) path_m += (robot.xy() - positions.back()).norm();
     positions.push_back(robot.xy());
     const Decision d = session.Process(s->scan, robot);
@@ -329,65 +323,41 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
   return out;
 }
 
-namespace {
-
-double ParseMetres(const std::string& flag, const std::string& v) {
-  char* end = nullptr;
-  const double m = std::strtod(v.c_str(), &end);
-  if (end == v.c_str() || *end != '\0' || !std::isfinite(m) || std::abs(m) > 1000.0)
-    throw std::invalid_argument(flag + " " + v + ": expected metres in [-1000, 1000]");
-  return m;
-}
-
-bool FloorAutoFlag(const std::string& v) {
-  if (v != "auto") throw std::invalid_argument("--floor " + v + ": expected auto (or use --floor-z M)");
-  return true;
-}
-
-ExploreMode ModeFlag(const std::string& v) {
-  ExploreMode m;
-  if (!ParseExploreMode(v, &m))
-    throw std::invalid_argument("--mode " + v + ": expected 2d, rooms or global3d");
-  return m;
-}
-
-int MaxScansFlag(const std::string& v) {
-  long n = 0;
-  if (!ParseInt(v, 1, 100000, &n))
-    throw std::invalid_argument("--max-scans " + v + ": expected a whole number 1..100000");
-  return static_cast<int>(n);
-}
-
-}  // namespace
-
 int Process(int argc, char** argv) {
   ProcessArgs a;
   a.config_path = "configs/default.yaml";
-  for (int i = 2; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(k + " needs a value");
-      return argv[++i];
-    };
-    if (k == "--out") a.out_dir = next();
-    else if (k == "--config") a.config_path = next();
-    else if (k == "--mode") a.mode = ModeFlag(next());
-    else if (k == "--pose-source") a.pose_source = io::ParsePoseSource(next());
-    else if (k == "--pose-file") a.pose_file = next();
-    else if (k == "--floor-z") a.floor_z_m = ParseMetres(k, next());
-    else if (k == "--floor") a.floor_auto = FloorAutoFlag(next());
-    else if (k == "--max-scans") a.max_scans = MaxScansFlag(next());
-    else if (k == "--no-scan-figures") a.figure_per_scan = false;
-    else if (k == "--quiet") a.quiet = true;
-    else if (!k.empty() && k[0] == '-') throw std::invalid_argument("unknown option " + k);
-    else if (a.dir.empty()) a.dir = k;
-    else throw std::invalid_argument("one sequence folder at a time: " + a.dir + " and " + k);
-  }
-  if (a.dir.empty()) throw std::invalid_argument("process needs the sequence folder DIR");
+  FlagReader f("process",
+               "Runs a recorded scan sequence (PCD, PLY or 3DTK scans with their poses) "
+               "through the same pipeline as explore and writes the same run folder; each "
+               "scan's robot pose is the scan's own. Unreadable scans are skipped and named "
+               "(exit code 1); misuse is exit code 2.");
+  f.Positional("DIR", "the recorded sequence (or a run folder)", &a.dir)
+      .String("--out", "DIR",
+              "the run folder, not DIR (default runs/<timestamp>, runs/latest links it)",
+              &a.out_dir)
+      .String("--config", "PATH", "pipeline config (default configs/default.yaml)",
+              &a.config_path)
+      .Choice("--mode", "overrides the config's explore.mode", ExploreModeChoices(), &a.mode)
+      .Int("--max-scans", "N", "process at most N scans (default all)", 1, 100000, &a.max_scans)
+      .Choice("--pose-source", "where the poses come from (default auto)", PoseSourceChoices(),
+              &a.pose_source)
+      .String("--pose-file", "PATH",
+              "KITTI or TUM pose file, with --pose-source auto, kitti or tum (default: looked "
+              "for beside the scans)",
+              &a.pose_file)
+      .Double("--floor-z", "M", "the floor's z in the recording: the world is shifted by -M",
+              {-1000, 1000}, &a.floor_z_m)
+      .Choice("--floor", "estimate the floor from the first readable scan and shift it to z = 0 "
+                         "(or give it: --floor-z M)",
+              std::vector<std::string>{"auto"}, [&](const std::string&) { a.floor_auto = true; })
+      .Switch("--no-scan-figures", "only the final figures, no figures/scan_NNN.svg",
+              &a.figure_per_scan, false)
+      .Switch("--quiet", "no header, progress or summary lines", &a.quiet);
+  if (!f.Parse(argc, argv, 2)) return 0;
   if (!a.pose_file.empty() && a.pose_source != io::PoseSource::kAuto &&
       a.pose_source != io::PoseSource::kKitti && a.pose_source != io::PoseSource::kTum)
-    throw std::invalid_argument("--pose-file is read with --pose-source auto, kitti or tum, not " +
-                                std::string(io::ToString(a.pose_source)));
+    throw f.Misuse("--pose-file is read with --pose-source auto, kitti or tum, not " +
+                   std::string(io::ToString(a.pose_source)));
   if (a.out_dir.empty()) {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -397,8 +367,7 @@ int Process(int argc, char** argv) {
     a.out_dir = (fs::path("runs") / stamp.str()).string();
     a.latest_link = (fs::path("runs") / "latest").string();
   }
-  const ProcessOutcome o = ProcessSequence(a, std::cout, std::cerr);
-  return o.ExitCode();
+  return f.Run([&] { return ProcessSequence(a, std::cout, std::cerr).ExitCode(); });
 }
 
 }  // namespace roomex::app

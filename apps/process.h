@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "io/run_folder.h"
-#include "io/sequence.h"
+#include "io/report/run_folder.h"
+#include "io/formats/sequence.h"
 #include "pipeline/explorer.h"
 
 namespace roomex::app {
@@ -102,7 +102,8 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
                                std::ostream& errors);
 
 // `roomex process DIR [options]`: argv[1] == "process". Returns the exit code; throws
-// std::invalid_argument on misuse (exit 2 in Main) and std::runtime_error on bad input.
+// UsageError (apps/flags.h, a std::invalid_argument) on misuse (exit 2 in Main) and
+// std::runtime_error on bad input.
 int Process(int argc, char** argv);
 
 }  // namespace roomex::app

@@ -9,9 +9,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "apps/explore.h"
+#include "apps/flags.h"
 #include "apps/session.h"
-#include "io/config.h"
+#include "io/config/config.h"
 
 namespace roomex::app {
 namespace fs = std::filesystem;
@@ -25,13 +25,6 @@ int Ms(double seconds) { return static_cast<int>(std::lround(seconds * 1000.0));
 
 double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-// Where the robot stood: the sensor's position and heading in the plane.
-Pose2 RobotPose(const Eigen::Isometry3d& T_world_sensor) {
-  const Eigen::Matrix3d R = T_world_sensor.rotation();
-  const Eigen::Vector3d t = T_world_sensor.translation();
-  return Pose2{t.x(), t.y(), std::atan2(R(1, 0), R(0, 0))};
 }
 
 // The id of a scan payload too damaged to decode, when its first 8 bytes still hold one.
@@ -147,6 +140,7 @@ Server::~Server() {
   stop_ = true;
   finishing_ = true;
   {
+    std::lock_guard<std::mutex> serial(journal_mu_);  // see Run()
     std::lock_guard<std::mutex> l(mu_);
     finish_requested_ = true;
   }
@@ -193,56 +187,75 @@ std::string Server::SessionStatus() const {
 }
 
 Server::AcceptStatus Server::Accept(Scan* scan, bool assign, std::string* reason) {
-  std::lock_guard<std::mutex> l(mu_);
-  if (queue_.size() >= static_cast<std::size_t>(options_.max_queue)) return AcceptStatus::kQueueFull;
-  if (assign) {
-    scan->id = ids_.empty() ? 0 : *ids_.rbegin() + 1;
-    if (last_stamp_s_ && scan->stamp_s < *last_stamp_s_) scan->stamp_s = *last_stamp_s_;
-  }
-  const std::string name = "scan " + std::to_string(scan->id);
+  // One scan at a time from here to the commit (the network and the Velodyne threads both
+  // accept): no other scan can pass the checks below before this one is committed or
+  // refused, so ids stay unique and increasing, in the session and in the journal.
+  std::lock_guard<std::mutex> serial(journal_mu_);
+  std::string name;
   reason->clear();
-  if (finish_requested_) {
-    *reason = name + ": the session is finishing";
-  } else if (last_done_) {
-    *reason = name + ": exploration is done and the session finished (send bye)";
-  } else if (ids_.count(scan->id)) {
-    *reason = "duplicate scan id " + std::to_string(scan->id) + ": already in the session";
-  } else if (last_id_ && scan->id < *last_id_) {
-    *reason = name + ": id is lower than the last accepted scan's (" + std::to_string(*last_id_) +
-              "): ids must increase";
-  } else if (last_stamp_s_ && scan->stamp_s < *last_stamp_s_) {
-    std::ostringstream os;
-    os.precision(17);
-    os << name << ": stamp_s " << scan->stamp_s << " is older than the last accepted scan's ("
-       << "scan " << *last_id_ << ", stamp_s " << *last_stamp_s_ << ")";
-    *reason = os.str();
-  } else if (scans_ >= pipeline_.explore.max_scans) {
-    *reason = name + ": the session has reached explore.max_scans = " +
-              std::to_string(pipeline_.explore.max_scans);
-  } else {
-    try {
-      journal_->Append(*scan);  // on disk before the ack
-    } catch (const io::JournalError& e) {
-      *reason = name + ": not journaled: " + e.what();
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    if (queue_.size() >= static_cast<std::size_t>(options_.max_queue)) return AcceptStatus::kQueueFull;
+    if (assign) {
+      scan->id = ids_.empty() ? 0 : *ids_.rbegin() + 1;
+      if (last_stamp_s_ && scan->stamp_s < *last_stamp_s_) scan->stamp_s = *last_stamp_s_;
+    }
+    name = "scan " + std::to_string(scan->id);
+    if (finish_requested_) {
+      *reason = name + ": the session is finishing";
+    } else if (last_done_) {
+      *reason = name + ": exploration is done and the session finished (send bye)";
+    } else if (ids_.count(scan->id)) {
+      *reason = "duplicate scan id " + std::to_string(scan->id) + ": already in the session";
+    } else if (last_id_ && scan->id < *last_id_) {
+      *reason = name + ": id is lower than the last accepted scan's (" +
+                std::to_string(*last_id_) + "): ids must increase";
+    } else if (last_stamp_s_ && scan->stamp_s < *last_stamp_s_) {
+      std::ostringstream os;
+      os.precision(17);
+      os << name << ": stamp_s " << scan->stamp_s << " is older than the last accepted scan's ("
+         << "scan " << *last_id_ << ", stamp_s " << *last_stamp_s_ << ")";
+      *reason = os.str();
+    } else if (scans_ >= pipeline_.explore.max_scans) {
+      *reason = name + ": the session has reached explore.max_scans = " +
+                std::to_string(pipeline_.explore.max_scans);
+    }
+    if (!reason->empty()) {
+      ++stats_.refused;
+      return AcceptStatus::kRefused;
     }
   }
-  if (!reason->empty()) {
+  // The disk, without mu_: the pipeline, the outbox, Hello() and stats() go on meanwhile.
+  // The checks still hold at the commit: what they read changes only under journal_mu_
+  // (held here), and the queue only shrinks. Only last_done_ may turn true meanwhile (the
+  // pipeline finished the scan that ended the exploration); this scan is then one accepted
+  // while that scan was in the pipeline, answered "not processed" like any such scan.
+  if (options_.test_hook) options_.test_hook("journal", scan->id);
+  try {
+    journal_->Append(*scan);  // encoded, written and synced: on disk before the ack
+  } catch (const io::JournalError& e) {
+    *reason = name + ": not journaled: " + e.what();
+    std::lock_guard<std::mutex> l(mu_);
     ++stats_.refused;
     return AcceptStatus::kRefused;
   }
-  ids_.insert(scan->id);
-  last_id_ = scan->id;
-  last_stamp_s_ = scan->stamp_s;
-  ++scans_;
-  ++stats_.accepted;
-  queue_.push_back(*scan);
-  stats_.queue_high_water = std::max(stats_.queue_high_water, static_cast<int>(queue_.size()));
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    ids_.insert(scan->id);
+    last_id_ = scan->id;
+    last_stamp_s_ = scan->stamp_s;
+    ++scans_;
+    ++stats_.accepted;
+    queue_.push_back(*scan);
+    stats_.queue_high_water =
+        std::max(stats_.queue_high_water, static_cast<int>(queue_.size()));
+  }
   cv_.notify_all();
   return AcceptStatus::kAccepted;
 }
 
 void Server::ProcessOne(const Scan& scan, bool replay) {
-  const Pose2 robot = RobotPose(scan.T_world_sensor);
+  const Pose2 robot = RobotPoseOf(scan.T_world_sensor);
   if (!path_.empty()) path_length_m_ += (robot.xy() - path_.back()).norm();
   path_.push_back(robot.xy());
   const Decision d = session_->Process(scan, robot);
@@ -279,6 +292,7 @@ void Server::PipelineLoop() {
       busy_ = true;
     }
     cv_.notify_all();
+    if (options_.test_hook) options_.test_hook("process", scan.id);
     bool after_done = false;
     {
       std::lock_guard<std::mutex> l(mu_);
@@ -306,6 +320,7 @@ void Server::PipelineLoop() {
       ++stats_.pipeline_errors;
       outbox_.push_back(io::EncodeFrame(io::MessageType::kError, what));
     }
+    if (options_.test_hook) options_.test_hook("processed", scan.id);
     {
       std::lock_guard<std::mutex> l(mu_);
       busy_ = false;
@@ -348,15 +363,21 @@ void Server::FinishSession(bool final) {
 void Server::VelodyneLoop() {
   while (!stop_ && !finishing_) {
     Cloud::Ptr cloud;
+    io::IoStatus received = io::IoStatus::kTimeout;
     try {
-      if (velodyne_->Receive(&cloud, 100) != io::IoStatus::kOk || !cloud) continue;
+      received = velodyne_->Receive(&cloud, 100);
     } catch (const std::exception& e) {
       Log(std::string("velodyne: ") + e.what());
       continue;
     }
+    const int64_t packets = velodyne_->stats().packets;
     std::optional<io::PoseMessage> pose;
     {
       std::lock_guard<std::mutex> l(mu_);
+      // Updated after every Receive, before the scan it returned is handled: a count past
+      // the packet that completed a scan says that scan has been taken or skipped.
+      stats_.velodyne_packets = packets;
+      if (received != io::IoStatus::kOk || !cloud) continue;
       if (!velodyne_pose_ || velodyne_skip_one_) {
         // No pose for it, or it may have begun before the robot stopped at the pose.
         velodyne_skip_one_ = false;
@@ -604,6 +625,10 @@ ServeResult Server::Run() {
   // Bye or stop: no new scans; what is queued is processed, then the session finished.
   finishing_ = true;
   {
+    // Under journal_mu_ too: no scan is then between its checks and its commit (a Velodyne
+    // scan being journaled is in the queue before the pipeline can find the queue empty
+    // and the finish requested), and every later one is refused.
+    std::lock_guard<std::mutex> serial(journal_mu_);
     std::lock_guard<std::mutex> l(mu_);
     finish_requested_ = true;
   }
@@ -637,121 +662,32 @@ extern "C" void OnStopSignal(int) {
   if (g_stop_flag) g_stop_flag->store(true);
 }
 
-const char* kServeUsage =
-    "usage: roomex serve --listen HOST:PORT --out DIR [--config PATH] [--mode rooms|2d|global3d]\n"
-    "                    [--max-scans N] [--max-queue N] [--idle-timeout-s S] [--heartbeat-s S]\n"
-    "                    [--max-message-bytes N] [--velodyne-port P [--velodyne-host H]\n"
-    "                    [--velodyne-pose x,y,z,yaw_deg] [--velodyne-revolutions N]]\n"
-    "                    [--port-file PATH] [--no-scan-figures] [--no-models]\n"
-    "                    [--pipeline-delay-ms N] [--quiet]\n";
-
-}  // namespace
-
-std::string FlagReader::Value() {
-  const std::string flag = arg();
-  if (i_ + 1 >= argc_) throw std::invalid_argument(flag + " needs a value");
-  return argv_[++i_];
-}
-
-namespace {
-double ToNumber(const std::string& flag, const std::string& v, double lo, double hi) {
-  char* end = nullptr;
-  const double x = std::strtod(v.c_str(), &end);
-  if (end == v.c_str() || *end != '\0' || !(x >= lo && x <= hi))
-    throw std::invalid_argument(flag + " " + v + ": expected a number in [" + std::to_string(lo) +
-                                ", " + std::to_string(hi) + "]");
-  return x;
-}
-}  // namespace
-
-double FlagReader::Number(double lo, double hi) {
-  const std::string flag = arg();
-  return ToNumber(flag, Value(), lo, hi);
-}
-
-long FlagReader::Whole(long lo, long hi) {
-  const std::string flag = arg(), v = Value();
-  long n = 0;
-  if (!ParseInt(v, lo, hi, &n))
-    throw std::invalid_argument(flag + " " + v + ": expected a whole number in [" +
-                                std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return n;
-}
-
-int ServeMain(int argc, char** argv) {
-  ServeOptions o;
-  o.config_path = "configs/default.yaml";
-  bool have_listen = false;
-  FlagReader f(argc, argv, 2);
-  while (f.Next()) {
-    const std::string k = f.arg();
-    if (k == "--help" || k == "-h") {
-      std::cout << kServeUsage;
-      return 0;
-    } else if (k == "--listen") {
-      o.listen = io::ParseEndpoint(f.Value());
-      have_listen = true;
-    } else if (k == "--out") {
-      o.out_dir = f.Value();
-    } else if (k == "--config") {
-      o.config_path = f.Value();
-    } else if (k == "--mode") {
-      const std::string v = f.Value();
-      ExploreMode m;
-      if (!ParseExploreMode(v, &m))
-        throw std::invalid_argument("--mode " + v + ": expected 2d, rooms or global3d");
-      o.mode = m;
-    } else if (k == "--max-scans") {
-      o.max_scans = static_cast<int>(f.Whole(1, 100000));
-    } else if (k == "--max-queue") {
-      o.max_queue = static_cast<int>(f.Whole(1, 10000));
-    } else if (k == "--idle-timeout-s") {
-      o.idle_timeout_s = f.Number(0.1, 86400);
-      o.write_timeout_s = o.idle_timeout_s;
-      o.heartbeat_interval_s = std::min(o.heartbeat_interval_s, o.idle_timeout_s / 3);
-    } else if (k == "--heartbeat-s") {
-      o.heartbeat_interval_s = f.Number(0.01, 3600);
-    } else if (k == "--max-message-bytes") {
-      o.max_message_bytes = static_cast<uint32_t>(f.Whole(148, 4294967295L));
-    } else if (k == "--velodyne-port") {
-      o.velodyne_port = static_cast<uint16_t>(f.Whole(0, 65535));
-    } else if (k == "--velodyne-host") {
-      o.velodyne_host = f.Value();
-    } else if (k == "--velodyne-pose") {
-      const std::string v = f.Value();
-      std::vector<double> xs;
-      std::stringstream ss(v);
-      std::string part;
-      while (std::getline(ss, part, ',')) xs.push_back(ToNumber(k, part, -1e6, 1e6));
-      if (xs.size() != 4)
-        throw std::invalid_argument(k + " " + v + ": expected x,y,z,yaw_deg (metres, degrees)");
-      io::PoseMessage p;
-      p.x_m = xs[0];
-      p.y_m = xs[1];
-      p.z_m = xs[2];
-      p.yaw_rad = xs[3] * M_PI / 180.0;
-      o.velodyne_pose = p;
-    } else if (k == "--velodyne-revolutions") {
-      o.velodyne.revolutions_per_scan = static_cast<int>(f.Whole(1, 100));
-    } else if (k == "--port-file") {
-      o.port_file = f.Value();
-    } else if (k == "--no-scan-figures") {
-      o.figure_per_scan = false;
-    } else if (k == "--no-models") {
-      o.export_models = false;
-    } else if (k == "--pipeline-delay-ms") {
-      o.pipeline_delay_ms = static_cast<int>(f.Whole(0, 600000));
-    } else if (k == "--quiet") {
-      o.quiet = true;
-    } else {
-      throw std::invalid_argument("unknown option " + k);
-    }
+// --velodyne-pose x,y,z,yaw_deg: metres and degrees.
+io::PoseMessage ParseVelodynePose(const std::string& v) {
+  std::vector<double> xs;
+  std::stringstream ss(v);
+  std::string part;
+  const NumberRange range{-1e6, 1e6};
+  while (std::getline(ss, part, ',')) {
+    double x = 0.0;
+    if (!ParseNumber(part, range, &x))
+      throw std::invalid_argument("--velodyne-pose " + v + ": " + part +
+                                  ": expected a number in " + range.ToString());
+    xs.push_back(x);
   }
-  if (!have_listen) throw std::invalid_argument("--listen HOST:PORT is required");
-  if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
-  if (o.velodyne_pose && !o.velodyne_port)
-    throw std::invalid_argument("--velodyne-pose needs --velodyne-port");
+  if (xs.size() != 4)
+    throw std::invalid_argument("--velodyne-pose " + v +
+                                ": expected x,y,z,yaw_deg (metres, degrees)");
+  io::PoseMessage p;
+  p.x_m = xs[0];
+  p.y_m = xs[1];
+  p.z_m = xs[2];
+  p.yaw_rad = xs[3] * M_PI / 180.0;
+  return p;
+}
 
+// Serves until bye or a signal, then prints the summary; the exit code.
+int Serve(const ServeOptions& o) {
   Server server(o, std::cout);
   g_stop_flag = server.StopFlag();
   struct sigaction sa {};
@@ -770,6 +706,66 @@ int ServeMain(int argc, char** argv) {
               << "/" << o.max_queue << "\n";
   }
   return r.status.rfind("error", 0) == 0 ? 1 : 0;
+}
+
+}  // namespace
+
+int ServeMain(int argc, char** argv) {
+  ServeOptions o;
+  o.config_path = "configs/default.yaml";
+  FlagReader f("serve",
+               "Takes scans from a robot's driver over TCP: every scan is validated, appended "
+               "to the journal in the run folder and synced, acknowledged and run through the "
+               "pipeline; each decision goes back to the driver. A restart on the same run "
+               "folder replays the journal first. SIGINT or SIGTERM finish the session "
+               "cleanly.");
+  f.Value("--listen", "HOST:PORT", "TCP address for the driver (port 0: any free port)",
+          [&](const std::string& v) { o.listen = io::ParseEndpoint(v); })
+      .Required()
+      .String("--out", "DIR", "the run folder; holds the journal", &o.out_dir)
+      .Required()
+      .String("--config", "PATH", "pipeline config (default configs/default.yaml)",
+              &o.config_path)
+      .Choice("--mode", "overrides the config's explore.mode", ExploreModeChoices(), &o.mode)
+      .Int("--max-scans", "N", "overrides the config's explore.max_scans", 1, 100000,
+           &o.max_scans)
+      .Int("--max-queue", "N", "scans accepted but not yet processed, at most (default 4)", 1,
+           10000, &o.max_queue)
+      .Double("--idle-timeout-s", "S",
+              "a driver that sends nothing this long is dropped; also the write timeout, and "
+              "the heartbeat comes at least 3 times within it (default 10)",
+              {0.1, 86400},
+              [&](double s) {
+                o.idle_timeout_s = s;
+                o.write_timeout_s = s;
+                o.heartbeat_interval_s = std::min(o.heartbeat_interval_s, s / 3);
+              })
+      .Double("--heartbeat-s", "S",
+              "a heartbeat after this long without sending anything (default 1)",
+              {0.01, 3600}, &o.heartbeat_interval_s)
+      .Int("--max-message-bytes", "N", "bytes of one frame's payload, at most (default 64 MiB)",
+           static_cast<long>(io::kScanPayloadHeaderBytes), 4294967295L, &o.max_message_bytes)
+      .Int("--velodyne-port", "P", "take scans from a Velodyne on this UDP port (0: any free port)",
+           0, 65535, &o.velodyne_port)
+      .String("--velodyne-host", "H", "address the Velodyne receiver binds (default 0.0.0.0)",
+              &o.velodyne_host)
+      .Value("--velodyne-pose", "x,y,z,yaw_deg",
+             "the sensor's pose for the first Velodyne scan (metres, degrees)",
+             [&](const std::string& v) { o.velodyne_pose = ParseVelodynePose(v); })
+      .Int("--velodyne-revolutions", "N", "revolutions stacked into one Velodyne scan (default 1)",
+           1, 100, &o.velodyne.revolutions_per_scan)
+      .String("--port-file", "PATH", "the bound TCP port is written to this file", &o.port_file)
+      .Switch("--no-scan-figures", "no figures/scan_NNN.svg after every scan", &o.figure_per_scan,
+              false)
+      .Switch("--no-models", "no model/ files (room models, dense, building)", &o.export_models,
+              false)
+      .Int("--pipeline-delay-ms", "N", "testing: the pipeline sleeps this long per scan", 0,
+           600000, &o.pipeline_delay_ms)
+      .Switch("--quiet", "no progress lines", &o.quiet);
+  if (!f.Parse(argc, argv, 2)) return 0;
+  if (o.velodyne_pose && !o.velodyne_port)
+    throw f.Misuse("--velodyne-pose needs --velodyne-port");
+  return f.Run([&] { return Serve(o); });
 }
 
 }  // namespace roomex::app

@@ -17,6 +17,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <mutex>
@@ -25,12 +26,12 @@
 #include <string>
 #include <thread>
 
-#include "io/frame.h"
-#include "io/journal.h"
-#include "io/messages.h"
-#include "io/run_folder.h"
-#include "io/socket.h"
-#include "io/velodyne.h"
+#include "io/net/frame.h"
+#include "io/net/journal.h"
+#include "io/net/messages.h"
+#include "io/report/run_folder.h"
+#include "io/net/socket.h"
+#include "io/drivers/velodyne.h"
 #include "pipeline/explorer.h"
 
 namespace roomex::app {
@@ -58,6 +59,11 @@ struct ServeOptions {
   bool export_models = true;            // model/ files (room models, dense, building)
   std::string port_file;                // the bound TCP port is written here ("" = none)
   int pipeline_delay_ms = 0;            // ms; testing: the pipeline sleeps this long per scan
+  // Testing: called for scan `scan_id` at `point`: "journal" just before Accept appends
+  // the scan to the journal (under journal_mu_ only: a slow disk can be played here),
+  // "process" before the pipeline takes it up and "processed" once its decision is in
+  // the outbox (no lock of the server held). Empty: none.
+  std::function<void(const char* point, int scan_id)> test_hook;
   bool quiet = false;                   // no progress lines
   void Validate() const;                // throws std::invalid_argument naming the field
 };
@@ -79,6 +85,7 @@ struct ServeStats {
   int velodyne_scans = 0;       // Velodyne scans taken into the session
   int velodyne_poses = 0;       // pose messages taken from drivers
   int velodyne_skipped = 0;     // assembled Velodyne scans not taken (no pose request)
+  int64_t velodyne_packets = 0;  // UDP payloads the Velodyne receiver took from its socket
   int pipeline_errors = 0;      // scans the pipeline threw on (logged, session goes on)
 };
 
@@ -118,8 +125,10 @@ class Server {
   enum class ConnectionEnd { kDisconnected, kBye, kStop };
 
   void Log(const std::string& line);
-  // Validates, journals and enqueues one scan (under mu_). kQueueFull: nothing done.
-  // `assign` (Velodyne scans): the scan gets the next id and a stamp no older than the last.
+  // Validates, journals and enqueues one scan. kQueueFull: nothing done. Under journal_mu_
+  // throughout; mu_ only for the checks and for the commit, not while the scan is
+  // encoded, written and synced. `assign` (Velodyne scans): the scan gets the next id and
+  // a stamp no older than the last.
   AcceptStatus Accept(Scan* scan, bool assign, std::string* reason);
   // Writes the outbox to `connection`; false when the driver has gone or stopped reading.
   bool FlushOutbox(io::TcpConnection* connection);
@@ -147,6 +156,13 @@ class Server {
 
   std::atomic<bool> stop_{false};
   std::atomic<bool> finishing_{false};  // no new scans: the session is being finished
+  // Serializes Accept: the checks, the journal append and the commit of one scan are one
+  // step with respect to any other scan (network and Velodyne threads), so two scans
+  // cannot both pass the duplicate-id check and the journal holds them in id order. It
+  // guards journal_; ids_, last_id_, last_stamp_s_, scans_, pushes to queue_ and
+  // finish_requested_ change only under both it and mu_ (reading them takes either).
+  // Lock order: journal_mu_, then mu_; mu_ is never held while waiting for journal_mu_.
+  std::mutex journal_mu_;
   mutable std::mutex mu_;  // everything below
   std::condition_variable cv_;
   std::deque<Scan> queue_;
@@ -176,22 +192,5 @@ class Server {
 // `roomex serve ...`: parses the command line (argv[1] == "serve"), serves, returns the
 // exit code. SIGINT and SIGTERM finish the session cleanly.
 int ServeMain(int argc, char** argv);
-
-// The command line of serve and feed, argument by argument. Every refusal is a
-// std::invalid_argument naming the flag and the value.
-class FlagReader {
- public:
-  FlagReader(int argc, char** argv, int first) : argc_(argc), argv_(argv), i_(first - 1) {}
-  bool Next() { return ++i_ < argc_; }  // moves to the next argument; false at the end
-  std::string arg() const { return argv_[i_]; }
-  std::string Value();                      // the argument after the flag
-  double Number(double lo, double hi);      // Value() as a number in [lo, hi]
-  long Whole(long lo, long hi);             // Value() as a whole number in [lo, hi]
-
- private:
-  int argc_;
-  char** argv_;
-  int i_;
-};
 
 }  // namespace roomex::app

@@ -8,8 +8,10 @@
 #include <iomanip>
 #include <sstream>
 
-#include "io/model_export.h"
-#include "io/voxel_figure.h"
+#include "io/formats/model_export.h"
+#include "io/formats/octomap_export.h"
+#include "io/formats/pcd.h"
+#include "io/report/voxel_figure.h"
 
 namespace roomex::app {
 
@@ -40,10 +42,18 @@ Session::Session(const PipelineOptions& options, const SessionOptions& session)
     : session_(session) {
   ResetPeakRss();
   folder_ = std::make_unique<io::RunFolder>(session.out_dir, session.latest_link);
-  explorer_ = std::make_unique<Explorer>(
-      options, session.scan_store_on_disk
-                   ? (std::filesystem::path(session.out_dir) / "store").string()
-                   : std::string());
+  // The scan store keeps poses only: the points are read back from scans/*.pcd, which
+  // the run folder writes anyway (one copy of each scan on disk, not two).
+  if (session.scan_store_on_disk && session.write_scans)
+    explorer_ = std::make_unique<Explorer>(
+        options, ScanStore([folder = folder_.get()](const Scan& meta) {
+          return io::ReadPcd(folder->ScanPath(meta.id)).points_sensor;
+        }));
+  else
+    explorer_ = std::make_unique<Explorer>(
+        options, session.scan_store_on_disk
+                     ? (std::filesystem::path(session.out_dir) / "store").string()
+                     : std::string());
   report_.mode = ToString(options.explore.mode);
   report_.world = session.name;
   report_.sensor = options.sensor.name;
@@ -56,7 +66,7 @@ Session::Session(const PipelineOptions& options, const SessionOptions& session)
       std::vector<VoxelIndex> candidates;
       for (const Candidate3d& c : last.candidates) candidates.push_back(c.voxel);
       const std::string id = std::to_string(room.id);
-      model.WriteColorTree(folder_->ModelPath("room_" + id + ".ot"), candidates);
+      io::WriteColorTree(folder_->ModelPath("room_" + id + ".ot"), model, candidates);
       io::VoxelFigureOptions fo;
       fo.title = session_.name + " - room " + id + " when closed: U " +
                  std::to_string(last.unseen) + ", PP " +

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "io/run_folder.h"
-#include "io/svg.h"
+#include "io/report/run_folder.h"
+#include "io/report/svg.h"
 #include "pipeline/explorer.h"
 
 namespace roomex::app {

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "io/config.h"
+#include "io/config/config.h"
 #include "sim/world.h"
 #include "stages/rooms.h"
 
@@ -142,6 +142,17 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
     EXPECT_GE(p.unseen_at_start, p.unseen_at_end) << "room " << i;
     EXPECT_GT(p.model_bytes, 0u);
     EXPECT_LE(p.model_bytes, rooms.voxel_model_peak_bytes);
+    // The reason is exact: below V_min means the best single candidate saw fewer than
+    // V_min voxels (PS, the union over candidates, may be more); the scan limit means
+    // that many 3D scans were taken (replans after an unreachable goal are not scans).
+    EXPECT_NE(p.closed_because, RoomProgress::ClosedBecause::kOpen) << "room " << i;
+    if (p.closed_because == RoomProgress::ClosedBecause::kBelowVmin) {
+      EXPECT_GE(p.best_visible_at_end, 0) << "room " << i;
+      EXPECT_LT(p.best_visible_at_end, 15) << "room " << i;
+    }
+    if (p.closed_because == RoomProgress::ClosedBecause::kScanLimit)
+      EXPECT_EQ(p.scans_3d, 12) << "room " << i;
+    EXPECT_LE(p.scans_3d, 12) << "room " << i;
     const std::string id = std::to_string(i);
     EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "model" / ("room_" + id + ".ot")));
     EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / ("room_" + id + "_voxels.svg")));

@@ -7,7 +7,7 @@
 #include <set>
 
 #include "apps/serve.h"
-#include "io/journal.h"
+#include "io/net/journal.h"
 #include "tests/apps/serve_test_util.h"
 
 namespace roomex::app {

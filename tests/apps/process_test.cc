@@ -12,10 +12,10 @@
 #include <sstream>
 
 #include "apps/explore.h"
-#include "io/config.h"
-#include "io/pcd.h"
-#include "io/ply.h"
-#include "io/poses.h"
+#include "io/config/config.h"
+#include "io/formats/pcd.h"
+#include "io/formats/ply.h"
+#include "io/formats/poses.h"
 #include "sim/scanner.h"
 #include "sim/world.h"
 

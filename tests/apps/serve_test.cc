@@ -2,14 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <condition_variable>
 #include <cstdlib>
 #include <future>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
-#include "io/journal.h"
-#include "io/pcap.h"
+#include "io/net/journal.h"
+#include "io/drivers/pcap.h"
 #include "tests/apps/serve_test_util.h"
-#include "tests/io/velodyne_room.h"
+#include "tests/io/drivers/velodyne_room.h"
 
 namespace roomex::app {
 namespace {
@@ -181,7 +184,21 @@ TEST(ServeTest, AFastDriverMeetsBackpressureAndEveryScanIsAnswered) {
   ServeOptions o = Options("serve_backpressure");
   o.max_queue = 2;
   o.pipeline_delay_ms = 100;  // a pipeline slower than the driver
+  // The pipeline starts on scan 0 only once the queue behind it is full, so the queue
+  // surely reaches its bound (whatever the disk's speed against the pipeline's).
+  std::atomic<Server*> server{nullptr};
+  std::atomic<bool> queue_filled{false};
+  o.test_hook = [&](const char* point, int id) {
+    if (std::string(point) != "process" || id != 0) return;
+    const Clock::time_point t0 = Clock::now();
+    while (!queue_filled && SecondsSince(t0) < 60.0) {
+      const Server* p = server.load();
+      if (p && p->stats().queue_high_water >= 2) queue_filled = true;
+      else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  };
   RunningServer s(o);
+  server = &s.server();
   RawDriver d(s.port());
   std::size_t frame_bytes = 0;
   for (const Scan& scan : scans) frame_bytes = std::max(frame_bytes, ScanFrame(scan).size());
@@ -206,6 +223,7 @@ TEST(ServeTest, AFastDriverMeetsBackpressureAndEveryScanIsAnswered) {
   ASSERT_EQ(d.decisions_.size(), static_cast<std::size_t>(kScans));
   for (int i = 0; i < kScans; ++i) EXPECT_EQ(d.decisions_[i].scan_id, i);
   // The queue filled up to its bound and never beyond it.
+  EXPECT_TRUE(queue_filled);
   EXPECT_EQ(r.stats.queue_high_water, 2);
   // What the server held of the driver's bytes outside the queue stayed within one
   // frame and one read chunk, though the driver sent kScans frames at once: the rest
@@ -216,27 +234,116 @@ TEST(ServeTest, AFastDriverMeetsBackpressureAndEveryScanIsAnswered) {
   EXPECT_EQ(r.report.scans, kScans);
 }
 
+TEST(ServeTest, ThePipelineGoesOnWhileAScanIsBeingJournaled) {
+  // The journal append of scan 1 is held, as on a slow disk, until the pipeline has
+  // processed scan 0 and put its decision in the outbox; and the pipeline starts on scan
+  // 0 only once that append has begun. So scan 0 goes through the pipeline entirely while
+  // scan 1 is being journaled. A server that journaled under the lock the pipeline needs
+  // could not get there: the held append would give up after its deadline, and the test
+  // fail. Nothing here depends on timing; the deadlines only end a broken run.
+  struct Gate {
+    std::mutex mu;
+    std::condition_variable cv;
+    bool journaling_1 = false;    // the append of scan 1 has begun
+    bool processed_0 = false;     // scan 0's decision is in the outbox
+    bool append_gave_up = false;  // the append of scan 1 waited for scan 0 in vain
+    bool process_gave_up = false;
+  } gate;
+  ServeOptions o = Options("serve_journal_not_blocking");
+  o.test_hook = [&gate](const char* point, int id) {
+    const std::string p = point;
+    std::unique_lock<std::mutex> l(gate.mu);
+    if (p == "journal" && id == 1) {
+      gate.journaling_1 = true;
+      gate.cv.notify_all();
+      gate.append_gave_up =
+          !gate.cv.wait_for(l, std::chrono::seconds(60), [&] { return gate.processed_0; });
+    } else if (p == "process" && id == 0) {
+      gate.process_gave_up =
+          !gate.cv.wait_for(l, std::chrono::seconds(60), [&] { return gate.journaling_1; });
+    } else if (p == "processed" && id == 0) {
+      gate.processed_0 = true;
+      gate.cv.notify_all();
+    }
+  };
+  const std::vector<Scan> scans = CycledScans(2);
+  RunningServer s(o);
+  RawDriver d(s.port());
+  ASSERT_TRUE(d.Send(ScanFrame(scans[0])));
+  io::AckMessage ack = d.Ack(120.0);
+  EXPECT_EQ(ack.scan_id, 0);
+  EXPECT_EQ(ack.status, io::AckMessage::Status::kAccepted) << ack.reason;
+  ASSERT_TRUE(d.Send(ScanFrame(scans[1])));
+  ack = d.Ack(120.0);
+  EXPECT_EQ(ack.scan_id, 1);
+  EXPECT_EQ(ack.status, io::AckMessage::Status::kAccepted) << ack.reason;
+  // Scan 0's decision was made while scan 1 was being journaled, so it came before
+  // scan 1's ack.
+  ASSERT_GE(d.decisions_.size(), 1u) << s.log();
+  EXPECT_EQ(d.decisions_[0].scan_id, 0);
+  while (d.decisions_.size() < 2 && d.NextOf(io::MessageType::kDecision, 60.0)) {
+  }
+  ASSERT_TRUE(d.Send(io::EncodeFrame(io::MessageType::kBye, "")));
+  EXPECT_TRUE(d.NextOf(io::MessageType::kBye, 60.0).has_value());
+  const ServeResult r = s.Join();
+  {
+    std::lock_guard<std::mutex> l(gate.mu);
+    EXPECT_TRUE(gate.processed_0);
+    EXPECT_FALSE(gate.append_gave_up)
+        << "the pipeline did not finish scan 0 while scan 1 was being journaled";
+    EXPECT_FALSE(gate.process_gave_up);
+  }
+  ASSERT_EQ(d.decisions_.size(), 2u);
+  EXPECT_EQ(d.decisions_[1].scan_id, 1);
+  EXPECT_EQ(r.stats.accepted, 2);
+  EXPECT_EQ(r.stats.processed, 2);
+  // Both are journaled, in order.
+  const io::JournalRecovery j = io::RecoverJournal(
+      (fs::path(TempPath("serve_journal_not_blocking")) / io::kJournalFileName).string());
+  ASSERT_EQ(j.scans.size(), 2u);
+  EXPECT_EQ(j.scans[0].id, 0);
+  EXPECT_EQ(j.scans[1].id, 1);
+}
+
 TEST(ServeTest, ASilentDriverIsDroppedAndAHeartbeatingOneIsNot) {
+  // Margins, not races. The heartbeating driver is never quiet for more than about 0.1 s,
+  // 30 times less than the timeout, and it stays connected for 1.5 timeouts, so a server
+  // that did not count its heartbeats would have dropped it. The silent driver is
+  // dropped, and not before the timeout: the test's clock starts before it connects, so
+  // before the server's clock for it. How soon after the timeout the drop comes is not
+  // asserted (a loaded machine may be late).
+  constexpr double kIdleS = 3.0;
   ServeOptions o = Options("serve_idle");
-  o.idle_timeout_s = 1.5;
+  o.idle_timeout_s = kIdleS;
   o.heartbeat_interval_s = 0.1;
   RunningServer s(o);
   {
     RawDriver alive(s.port());
+    std::vector<std::string> unexpected;  // any frame but a heartbeat (an idle-timeout error)
+    double longest_quiet_s = 0.0;         // the longest the driver went without sending
     const Clock::time_point t0 = Clock::now();
-    while (SecondsSince(t0) < 3.0) {
+    Clock::time_point last_send = t0;
+    while (SecondsSince(t0) < 1.5 * kIdleS && !alive.closed_) {
+      longest_quiet_s = std::max(longest_quiet_s, SecondsSince(last_send));
       ASSERT_TRUE(alive.Send(io::EncodeFrame(io::MessageType::kHeartbeat, "")));
-      alive.Next(0.1);
+      last_send = Clock::now();
+      if (const std::optional<io::Frame> f = alive.Next(0.1))
+        unexpected.push_back(std::string(io::ToString(f->type)) + ": " + f->payload);
     }
-    EXPECT_FALSE(alive.closed_);
-    EXPECT_TRUE(alive.errors_.empty());
+    EXPECT_FALSE(alive.closed_) << "longest quiet " << longest_quiet_s << " s\n" << s.log();
+    EXPECT_TRUE(unexpected.empty()) << unexpected.front();
     EXPECT_GT(alive.heartbeats_, 0);  // the server's
+    EXPECT_EQ(s.server().stats().idle_timeouts, 0);
   }
   {
+    const Clock::time_point t0 = Clock::now();
     RawDriver silent(s.port());
-    EXPECT_TRUE(silent.UntilClosed(60.0));
+    EXPECT_TRUE(silent.UntilClosed(60.0)) << s.log();
+    const double closed_after_s = SecondsSince(t0);
     ASSERT_FALSE(silent.errors_.empty());
-    EXPECT_NE(silent.errors_.back().find("idle timeout"), std::string::npos);
+    EXPECT_NE(silent.errors_.back().find("idle timeout"), std::string::npos)
+        << silent.errors_.back();
+    EXPECT_GE(closed_after_s, kIdleS);
   }
   const ServeResult r = s.StopAndJoin();
   EXPECT_EQ(r.stats.idle_timeouts, 1);
@@ -257,6 +364,40 @@ std::string WriteRoomPcap(const std::string& name, int revolutions) {
   return path;
 }
 
+// Sends the data-port packets of the capture at `path` to the server's Velodyne port at
+// most kWindow at a time: a window goes out only once the server has taken every packet
+// before it (ServeStats::velodyne_packets). A window is far below what a socket's
+// receive buffer holds (32 packets take about 75 KB of kernel memory; the smallest
+// default buffer is 208 KiB, and the receiver asks for more), so the kernel drops none
+// however slowly the receiver runs (a journal sync, a loaded machine), and what the
+// server makes of the packets does not depend on timing, as it does for a burst. Returns
+// the number sent; fails the test when the server has not taken them all at the end.
+int64_t ReplayInWindows(RunningServer& s, const std::string& path, const io::Endpoint& to) {
+  constexpr int64_t kWindow = 32;
+  const int64_t before = s.server().stats().velodyne_packets;
+  int64_t sent = 0;
+  bool taken = true;
+  auto all_taken = [&] {
+    return s.WaitFor([&](const ServeStats& st) { return st.velodyne_packets >= before + sent; });
+  };
+  io::PcapReader reader(path);
+  io::UdpSocket socket = io::UdpSocket::ForSending();
+  io::PcapPacket packet;
+  while (reader.Next(&packet) == io::PcapReader::Status::kPacket) {
+    io::UdpDatagram udp;
+    if (io::ParseUdpPacket(packet.data, reader.link_type(), &udp) != io::UdpParseStatus::kOk ||
+        udp.dst_port != io::kVelodyneDataPort)
+      continue;
+    if (sent > 0 && sent % kWindow == 0 && !(taken = all_taken())) break;
+    socket.SendTo(to, udp.payload);
+    ++sent;
+  }
+  if (taken) taken = all_taken();
+  EXPECT_TRUE(taken) << "the server took " << s.server().stats().velodyne_packets - before
+                           << " of " << sent << " packets\n" << s.log();
+  return sent;
+}
+
 TEST(ServeTest, VelodynePacketsOverUdpBecomeScansAtTheGivenPoses) {
   ServeOptions o = Options("serve_velodyne");
   // 16 beams 2 deg apart: the default band of +-5 cm at the sensor's height would catch
@@ -274,8 +415,17 @@ TEST(ServeTest, VelodynePacketsOverUdpBecomeScansAtTheGivenPoses) {
   ASSERT_NE(s.server().velodyne_port(), 0);
   const io::Endpoint to{"127.0.0.1", s.server().velodyne_port()};
   const std::string pcap = WriteRoomPcap("serve_room.pcap", 3);
-  EXPECT_EQ(io::ReplayPcapOverUdp(pcap, io::kVelodyneDataPort, to, 0), 75 * 3 + 2);
+  constexpr int64_t kPackets = 75 * 3 + 2;
+  // Three revolutions, every packet taken (paced, see ReplayInWindows): the first at the
+  // given pose is scan 0, the next two have no pose and are skipped.
+  EXPECT_EQ(ReplayInWindows(s, pcap, to), kPackets);
   ASSERT_TRUE(s.WaitFor([](const ServeStats& st) { return st.processed == 1; })) << s.log();
+  {
+    const ServeStats st = s.server().stats();
+    EXPECT_EQ(st.velodyne_packets, kPackets);
+    EXPECT_EQ(st.velodyne_scans, 1);
+    EXPECT_EQ(st.velodyne_skipped, 2);
+  }
 
   // A driver moves the robot and asks for the next scan there; the first revolution
   // assembled after the request may have begun before it and is skipped.
@@ -285,7 +435,8 @@ TEST(ServeTest, VelodynePacketsOverUdpBecomeScansAtTheGivenPoses) {
   pose.yaw_rad = 0.5;
   ASSERT_TRUE(d.Send(io::EncodeFrame(io::MessageType::kPose, io::EncodePose(pose))));
   ASSERT_TRUE(s.WaitFor([](const ServeStats& st) { return st.velodyne_poses == 1; }));
-  EXPECT_EQ(io::ReplayPcapOverUdp(pcap, io::kVelodyneDataPort, to, 0), 75 * 3 + 2);
+  // Three more revolutions: skipped (it may have begun before the pose), scan 1, no pose.
+  EXPECT_EQ(ReplayInWindows(s, pcap, to), kPackets);
   // The decision of the first scan waited for a driver; the second's follows.
   while ((d.decisions_.empty() || d.decisions_.back().scan_id != 1) &&
          d.NextOf(io::MessageType::kDecision, 60.0)) {
@@ -296,8 +447,9 @@ TEST(ServeTest, VelodynePacketsOverUdpBecomeScansAtTheGivenPoses) {
   ASSERT_TRUE(d.Send(io::EncodeFrame(io::MessageType::kBye, "")));
   EXPECT_TRUE(d.NextOf(io::MessageType::kBye, 60.0).has_value());
   const ServeResult r = s.Join();
+  EXPECT_EQ(r.stats.velodyne_packets, 2 * kPackets);
   EXPECT_EQ(r.stats.velodyne_scans, 2);
-  EXPECT_GE(r.stats.velodyne_skipped, 1);
+  EXPECT_EQ(r.stats.velodyne_skipped, 4);
   EXPECT_EQ(r.report.scans, 2);
   EXPECT_GT(r.report.explored_area_m2, 10.0);  // of the 8 m x 6 m box
 
@@ -308,8 +460,10 @@ TEST(ServeTest, VelodynePacketsOverUdpBecomeScansAtTheGivenPoses) {
   EXPECT_NEAR((back.poses()[1].translation() - Eigen::Vector3d(1.0, 0.25, 1.0)).norm(), 0.0, 1e-6);
   const Eigen::Matrix3d R = back.poses()[1].rotation();
   EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.5, 1e-6);
-  // 900 blocks x 32 firings per revolution, less the open window of 25 blocks.
+  // 900 blocks x 32 firings per revolution, less the open window of 25 blocks: no packet
+  // of either revolution was lost.
   EXPECT_EQ(back.Read(0).scan.points_sensor->size(), 900u * 32 - 25 * 32);
+  EXPECT_EQ(back.Read(1).scan.points_sensor->size(), 900u * 32 - 25 * 32);
 }
 
 TEST(ServeTest, ARealVelodyneCaptureReplayedOverUdpIsProcessed) {

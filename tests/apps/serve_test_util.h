@@ -18,11 +18,11 @@
 #include <vector>
 
 #include "apps/explore.h"
-#include "io/frame.h"
-#include "io/messages.h"
-#include "io/run_folder.h"
-#include "io/sequence.h"
-#include "io/socket.h"
+#include "io/net/frame.h"
+#include "io/net/messages.h"
+#include "io/report/run_folder.h"
+#include "io/formats/sequence.h"
+#include "io/net/socket.h"
 
 extern char** environ;
 

@@ -60,6 +60,10 @@ sensor: scanner360
 #   threads
 # nbv3d:
 
+# room_entry: where to stand to enter a detected room not yet visited.
+#   step_cells, spent_radius_m, path_weight
+# room_entry:
+
 # dense: the accumulated, voxel-filtered point cloud of every scan.
 #   voxel_size_m
 # dense:

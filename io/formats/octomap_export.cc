@@ -55,8 +55,18 @@ void WriteBinaryTree(const std::string& path, const VoxelModel& model) {
   octomap::OcTree tree(model.octree());
   tree.toMaxLikelihood();
   tree.prune();
+  // The .bt header as OcTree::writeBinaryConst writes it, then the data: the library's
+  // writeBinaryConst also prints " done." on stderr (Debian builds it with debug output),
+  // which would land between a command's progress lines.
   WriteFileAtomicStream(path, [&tree, &path](std::ostream& s) {
-    if (!tree.writeBinaryConst(s)) throw std::runtime_error(path + ": cannot write the octree");
+    s << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the "
+         "first line as it is!)\n#\n"
+      << "id " << tree.getTreeType() << "\n"
+      << "size " << tree.size() << "\n"
+      << "res " << tree.getResolution() << "\n"
+      << "data\n";
+    tree.writeBinaryData(s);
+    if (!s.good()) throw std::runtime_error(path + ": cannot write the octree");
   });
 }
 

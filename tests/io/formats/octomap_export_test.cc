@@ -4,6 +4,10 @@
 #include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -78,12 +82,25 @@ TEST(OctomapExportTest, WritesNothingToTheConsoleAndLeavesCoutUntouched) {
   const VoxelModel m = ScannedBoxRoom();
   std::ostringstream captured;
   std::streambuf* original = std::cout.rdbuf(captured.rdbuf());
+  // stderr at the file-descriptor level: OctoMap's own debug output is fprintf(stderr).
+  const std::string err_path = ::testing::TempDir() + "/export_stderr.txt";
+  std::fflush(stderr);
+  const int saved_err = ::dup(2);
+  const int err_fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ::dup2(err_fd, 2);
   WriteColorTree(::testing::TempDir() + "/quiet.ot", m);
   WriteBinaryTree(::testing::TempDir() + "/quiet.bt", m);
+  std::fflush(stderr);
+  ::dup2(saved_err, 2);
+  ::close(saved_err);
+  ::close(err_fd);
   std::streambuf* during = std::cout.rdbuf(original);
   EXPECT_EQ(during, captured.rdbuf());
   EXPECT_EQ(captured.str(), "");
   EXPECT_TRUE(std::cout.good());
+  EXPECT_EQ(std::filesystem::file_size(err_path), 0u) << "the export printed on stderr";
+  octomap::OcTree back(0.1);
+  EXPECT_TRUE(back.readBinary(::testing::TempDir() + "/quiet.bt"));
 }
 
 TEST(OctomapExportTest, AFailedWriteNamesTheFileAndLeavesNoTemporary) {

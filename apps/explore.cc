@@ -36,6 +36,7 @@ std::vector<Eigen::AlignedBox2d> ContextBoxes(const sim::World& world, double z_
   GridOptions go;
   go.resolution_m = 0.05;
   go.robot_radius_m = 0.0;
+  go.max_cells = 2e8;  // a raster of the true world, bounded by the world's own budget
   go.margin_m = 0.5;
   const OccupancyGrid g = sim::RasterizeBand(world.mesh, z_m - 0.05, z_m + 0.05, go);
   std::vector<Eigen::AlignedBox2d> out;
@@ -151,8 +152,19 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   sim::Robot robot(world, robot_options);
   const sim::GroundTruth truth = sim::ComputeGroundTruth(
       world, options.sensor.mount_height_m, options.slice.half_band_m, 0.02);
+  // A world the robot cannot explore is an error that says why, not "done, 0% explored".
+  if (!(truth.reachable_free_area_m2 > 0.0)) {
+    std::ostringstream why;
+    why << world.name << ": the start (" << world.start.x_m << ", " << world.start.y_m
+        << ") has no free space around it at the scanner's height ("
+        << options.sensor.mount_height_m
+        << " m): it lies outside the building's walls, inside an obstacle, or the world has "
+           "no walls that high";
+    throw std::runtime_error(why.str());
+  }
   SessionOptions so;
   so.out_dir = args.out_dir;
+  so.existing = args.force ? io::ExistingRunFolder::kOverwrite : io::ExistingRunFolder::kRefuse;
   so.latest_link = args.latest_link;
   so.name = world.name;
   so.figure_per_scan = args.figure_per_scan;
@@ -175,6 +187,12 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     const Scan scan = scanner.Take(sim::SensorPoseAt(pose, options.sensor), i, static_cast<double>(i));
     scan_positions.push_back(pose.xy());
     Decision d = session.Process(scan, pose);
+    if (i == 0 && session.explorer().grid().width() == 0)
+      throw std::runtime_error(world.name + ": the first scan, from the start (" +
+                               std::to_string(pose.x_m) + ", " + std::to_string(pose.y_m) +
+                               "), has no returns at the scanner's height: nothing to explore "
+                               "(is the start outside the world, or are its walls lower than "
+                               "the sensor?)");
     int unreachable_now = 0;
     sim::Robot::MoveResult move;
     while (d.kind == Decision::Kind::kGoal) {
@@ -317,6 +335,7 @@ int Explore(int argc, char** argv) {
               ExploreModeChoices(), &a.mode)
       .String("--out", "DIR", "run folder (default runs/<timestamp>, runs/latest links it)",
               &a.out_dir)
+      .Switch("--force", "overwrite a run folder that already holds files", &a.force, true)
       .Int("--max-scans", "N", "stop after N scans (default: the config's)", 1, 100000,
            &a.max_scans)
       .Int("--seed", "N", "seed of the simulated range noise (default 1)", 0, 4294967295L,

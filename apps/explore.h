@@ -19,6 +19,7 @@ struct ExploreArgs {
   std::optional<int> max_scans;        // overrides the config
   std::optional<bool> rooms_in_3d;     // overrides the config
   std::string out_dir;                 // the run folder
+  bool force = false;                  // overwrite a run folder that holds files
   std::string latest_link;             // symlink to the run folder ("" = none)
   unsigned seed = 1;                   // range noise
   bool figure_per_scan = true;         // figures/scan_NNN.svg

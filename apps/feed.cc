@@ -1,5 +1,7 @@
 #include "apps/feed.h"
 
+#include <cctype>
+#include <fstream>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -153,6 +155,16 @@ void FeedOptions::Validate() const {
 
 FeedResult RunFeed(const FeedOptions& o, std::ostream& out) {
   o.Validate();
+  // The server's secret goes in the hello, on a line of its own.
+  std::string token_line;
+  if (!o.token_file.empty()) {
+    std::ifstream in(o.token_file);
+    std::string token;
+    if (!in || !std::getline(in, token))
+      throw std::runtime_error(o.token_file + ": cannot read the token");
+    while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+    token_line = "\ntoken: " + token;
+  }
   io::SequenceReader reader(o.dir, o.sequence);
   FeedResult result;
   const std::size_t n = reader.size();
@@ -296,7 +308,7 @@ FeedResult RunFeed(const FeedOptions& o, std::ostream& out) {
       if (!o.quiet && (hello->scans > 0 || lost > 0))
         out << "feed: the server has " << hello->scans << " scans (" << hello->resumed_scans
             << " resumed from its journal)\n";
-      alive = c.Send(io::MessageType::kHello, "roomex feed " + o.dir);
+      alive = c.Send(io::MessageType::kHello, "roomex feed " + o.dir + token_line);
     }
     while (alive) {
       if (all_final()) {
@@ -395,6 +407,8 @@ int FeedMain(int argc, char** argv) {
            &o.window)
       .Double("--connect-timeout-s", "S", "how long each (re)connection keeps trying (default 10)",
               {0, 86400}, &o.connect_timeout_s)
+      .String("--token-file", "PATH", "the server's shared secret (its --token-file)",
+              &o.token_file)
       .Double("--idle-timeout-s", "S",
               "a server silent this long is taken as gone; the heartbeat comes at least 3 "
               "times within it (default 30)",

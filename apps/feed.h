@@ -27,6 +27,7 @@ struct FeedOptions {
   int max_reconnects = 10;              // connections lost before giving up
   uint32_t max_message_bytes = io::kDefaultMaxPayloadBytes;  // bytes; larger frames refused
   bool say_bye = true;                  // end with bye: the server finishes the session
+  std::string token_file;               // the server's shared secret ("" = none)
   bool quiet = false;                   // no line per decision
   void Validate() const;                // throws std::invalid_argument naming the field
 };

@@ -235,12 +235,16 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
     out.near_returns_dropped = 0;  // those scans are read again
     skipped.clear();
   }
+  for (const io::SequenceReader::NotAFile& n : reader->not_files())
+    skipped.push_back({-1, n.path, n.reason});
   out.world_z_offset_m = so.world_z_offset_m;
   out.pose_source = reader->pose_source();
   out.pose_note = reader->pose_note();
 
   SessionOptions session_options;
   session_options.out_dir = args.out_dir;
+  session_options.existing =
+      args.force ? io::ExistingRunFolder::kOverwrite : io::ExistingRunFolder::kRefuse;
   session_options.latest_link = args.latest_link;
   session_options.name = SequenceName(args.dir);
   session_options.figure_per_scan = args.figure_per_scan;
@@ -335,6 +339,7 @@ int Process(int argc, char** argv) {
       .String("--out", "DIR",
               "the run folder, not DIR (default runs/<timestamp>, runs/latest links it)",
               &a.out_dir)
+      .Switch("--force", "overwrite a run folder that already holds files", &a.force, true)
       .String("--config", "PATH", "pipeline config (default configs/default.yaml)",
               &a.config_path)
       .Choice("--mode", "overrides the config's explore.mode", ExploreModeChoices(), &a.mode)

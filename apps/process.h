@@ -60,6 +60,7 @@ FloorEstimate EstimateFloorZ(const Scan& scan, const FloorOptions& options = {})
 struct ProcessArgs {
   std::string dir;                      // the recorded sequence (or a run folder)
   std::string out_dir;                  // the run folder to write; must not be `dir`
+  bool force = false;                  // overwrite a run folder that holds files
   std::string latest_link;              // symlink to the run folder ("" = none)
   std::string config_path;              // empty: code defaults
   std::optional<ExploreMode> mode;      // overrides the config
@@ -75,7 +76,7 @@ struct ProcessArgs {
 };
 
 struct SkippedScan {
-  int index = 0;           // 0-based position in the sequence
+  int index = 0;           // 0-based position in the sequence (-1: not a file, never in it)
   std::string path;        // the scan's file
   std::string error;       // the reader's message (names the file and the field)
 };

@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <cctype>
+#include <fstream>
 #include <sstream>
 
 #include "apps/flags.h"
@@ -61,20 +63,75 @@ void ServeOptions::Validate() const {
     throw std::invalid_argument("ServeOptions.max_scans: must be at least 1");
   if (velodyne_pose && !velodyne_port)
     throw std::invalid_argument("ServeOptions.velodyne_pose: given without velodyne_port");
+  if (!(handshake_timeout_s > 0.0 && handshake_timeout_s <= 3600.0))
+    throw std::invalid_argument("ServeOptions.handshake_timeout_s: must be in (0, 3600] s");
+  if (!(min_rate_bytes_s >= 0.0) || !(rate_grace_s > 0.0 && rate_grace_s <= 3600.0))
+    throw std::invalid_argument(
+        "ServeOptions.min_rate_bytes_s: must be >= 0, rate_grace_s in (0, 3600] s");
+  const bool loopback = listen.host == "127.0.0.1" || listen.host == "localhost" ||
+                        listen.host == "::1" || listen.host.rfind("127.", 0) == 0;
+  if (token_file.empty() && !loopback && !insecure_listen)
+    throw std::invalid_argument(
+        "--listen " + listen.host + ":" + std::to_string(listen.port) +
+        ": anyone who can reach that address could drive this session; listening beyond "
+        "loopback needs --token-file (or --insecure-listen to accept that)");
   velodyne.Validate();
 }
 
+namespace {
+// The shared secret: the first line of a small regular file, at least 16 characters.
+std::string ReadToken(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec) || fs::file_size(path, ec) > 4096)
+    throw std::runtime_error(path + ": --token-file must be a regular file of at most 4 KiB");
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+  if (line.size() < 16)
+    throw std::runtime_error(path + ": the token (its first line) must have at least 16 characters");
+  return line;
+}
+
+// Constant-time comparison of a presented token with ours.
+bool SameToken(const std::string& a, const std::string& b) {
+  unsigned diff = a.size() ^ b.size();
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i]) ^
+                                                      static_cast<unsigned char>(b[i % std::max<std::size_t>(b.size(), 1)]);
+  return diff == 0;
+}
+
+// The token a driver's hello presents on a line "token: <secret>", or "".
+std::string PresentedToken(const std::string& hello) {
+  std::istringstream in(hello);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("token: ", 0) == 0) {
+      std::string t = line.substr(7);
+      while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.pop_back();
+      return t;
+    }
+  return "";
+}
+}  // namespace
+
 Server::Server(const ServeOptions& options, std::ostream& log) : options_(options), log_(log) {
   options_.Validate();
+  if (!options_.token_file.empty()) token_ = ReadToken(options_.token_file);
   const std::string config = Resolve(options_.config_path);
   if (!config.empty()) pipeline_ = io::LoadPipelineConfig(config);
   if (options_.mode) pipeline_.explore.mode = *options_.mode;
   if (options_.max_scans) pipeline_.explore.max_scans = *options_.max_scans;
   pipeline_.Validate();
 
+  // The run folder is this server's alone (an flock), before the journal is touched: a
+  // second server on the same --out is refused and changes nothing.
+  const std::string journal_path = (fs::path(options_.out_dir) / io::kJournalFileName).string();
   std::error_code ec;
-  fs::create_directories(options_.out_dir, ec);
-  if (ec) throw std::runtime_error(options_.out_dir + ": cannot create the run folder: " + ec.message());
+  lock_ = io::ClaimRunFolder(options_.out_dir,
+                             fs::exists(journal_path, ec) ? io::ExistingRunFolder::kKeep
+                             : options_.force             ? io::ExistingRunFolder::kOverwrite
+                                                          : io::ExistingRunFolder::kRefuse);
   // The journal is recovered before the Session writes anything: a corrupt journal is
   // refused with the folder untouched.
   // Opening validates the whole journal and cuts a torn tail; the scans are then read
@@ -82,12 +139,12 @@ Server::Server(const ServeOptions& options, std::ostream& log) : options_(option
   io::JournalRecovery recovered;
   io::JournalOptions jo;
   jo.keep_recovered_scans = false;
-  journal_ = std::make_unique<io::Journal>(
-      (fs::path(options_.out_dir) / io::kJournalFileName).string(), jo, &recovered);
+  journal_ = std::make_unique<io::Journal>(journal_path, jo, &recovered);
   if (recovered.status != io::JournalRecovery::Status::kOk) Log(recovered.message);
 
   SessionOptions so;
   so.out_dir = options_.out_dir;
+  so.claim_run_folder = false;  // held above
   so.name = fs::path(options_.out_dir).filename().string();
   if (so.name.empty()) so.name = "serve";
   so.figure_per_scan = options_.figure_per_scan;
@@ -216,6 +273,9 @@ Server::AcceptStatus Server::Accept(Scan* scan, bool assign, std::string* reason
       os << name << ": stamp_s " << scan->stamp_s << " is older than the last accepted scan's ("
          << "scan " << *last_id_ << ", stamp_s " << *last_stamp_s_ << ")";
       *reason = os.str();
+    } else if (const std::string bad = Explorer::CheckScanNear(*scan, pipeline_, map_box_);
+               !bad.empty()) {
+      *reason = bad;  // validated before it is journaled: a bad scan is never acknowledged
     } else if (scans_ >= pipeline_.explore.max_scans) {
       *reason = name + ": the session has reached explore.max_scans = " +
                 std::to_string(pipeline_.explore.max_scans);
@@ -260,12 +320,14 @@ void Server::ProcessOne(const Scan& scan, bool replay) {
   path_.push_back(robot.xy());
   const Decision d = session_->Process(scan, robot);
   session_->Settle(d, robot, replay ? "sent (replayed from the journal)" : "sent", path_);
+  const Eigen::AlignedBox2d map_box = session_->explorer().MapBox();
   const bool done = d.kind == Decision::Kind::kExplorationDone;
   bool newly_done = false;
   {
     std::lock_guard<std::mutex> l(mu_);
     newly_done = done && !last_done_;
     last_done_ = done;
+    map_box_ = map_box;
     if (!replay) {
       ++stats_.processed;
       outbox_.push_back(io::EncodeFrame(io::MessageType::kDecision,
@@ -460,8 +522,49 @@ Server::ConnectionEnd Server::Serve(io::TcpConnection* connection) {
   std::size_t pending_bytes = 0;
   std::optional<io::FrameDecoder::Result> failure;
   std::string chunk;
+  const Clock::time_point connected = Clock::now();
+  bool handshaken = false;                      // a first complete frame (with the token) came
+  std::optional<Clock::time_point> frame_began;  // when the frame being received began
+  std::size_t frame_bytes_so_far = 0;
+  auto refuse = [&](int ServeStats::*counter, const std::string& why) {
+    Log("driver " + connection->peer() + ": " + why + ": closing the connection");
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      ++(stats_.*counter);
+    }
+    send(io::MessageType::kError, why);
+    return ConnectionEnd::kDisconnected;
+  };
   for (;;) {
     if (stop_) return ConnectionEnd::kStop;
+    // One driver at a time: anyone else who connects meanwhile is told so at once, rather
+    // than waiting in the backlog for this driver's whole session.
+    {
+      io::TcpConnection extra;
+      if (listener_->Accept(&extra, 0) == io::IoStatus::kOk) {
+        extra.WriteAll(io::EncodeFrame(io::MessageType::kError,
+                                       "busy: this server is serving another driver (" +
+                                           connection->peer() + "); only one at a time"),
+                       200);
+        extra.Close();
+        std::lock_guard<std::mutex> l(mu_);
+        ++stats_.busy_refusals;
+      }
+    }
+    if (!handshaken && SecondsSince(connected) > options_.handshake_timeout_s)
+      return refuse(&ServeStats::handshake_timeouts,
+                    "handshake timeout: no complete message within " +
+                        std::to_string(options_.handshake_timeout_s) + " s of connecting");
+    if (frame_began && options_.min_rate_bytes_s > 0 &&
+        SecondsSince(*frame_began) > options_.rate_grace_s &&
+        static_cast<double>(frame_bytes_so_far) / SecondsSince(*frame_began) <
+            options_.min_rate_bytes_s)
+      return refuse(&ServeStats::slow_clients,
+                    "too slow: a message arriving at " +
+                        std::to_string(static_cast<int>(frame_bytes_so_far /
+                                                        SecondsSince(*frame_began))) +
+                        " bytes/s, below the floor of " +
+                        std::to_string(static_cast<int>(options_.min_rate_bytes_s)) + " bytes/s");
     if (!FlushOutbox(connection)) return ConnectionEnd::kDisconnected;
     if (SecondsSince(last_tx) >= options_.heartbeat_interval_s &&
         !send(io::MessageType::kHeartbeat, ""))
@@ -470,6 +573,15 @@ Server::ConnectionEnd Server::Serve(io::TcpConnection* connection) {
     bool blocked = false;
     while (!pending.empty()) {
       io::Frame& f = pending.front();
+      if (!handshaken) {
+        // The first frame: with a token, it must be a hello that presents it.
+        if (!token_.empty() && (f.type != io::MessageType::kHello ||
+                                !SameToken(PresentedToken(f.payload), token_)))
+          return refuse(&ServeStats::auth_failures,
+                        "authentication failed: the first message must be a hello with the "
+                        "line \"token: <secret>\" of --token-file");
+        handshaken = true;
+      }
       if (f.type == io::MessageType::kScan) {
         Scan scan;
         std::string reason;
@@ -528,6 +640,7 @@ Server::ConnectionEnd Server::Serve(io::TcpConnection* connection) {
         return queue_.size() < static_cast<std::size_t>(options_.max_queue) || stop_;
       });
       last_rx = Clock::now();  // not reading is our choice, not the driver's silence
+      if (frame_began) frame_began = Clock::now(), frame_bytes_so_far = 0;  // nor its slowness
       continue;
     }
     if (failure) {
@@ -572,6 +685,16 @@ Server::ConnectionEnd Server::Serve(io::TcpConnection* connection) {
     for (io::Frame& f : r.frames) {
       pending_bytes += f.payload.size();
       pending.push_back(std::move(f));
+    }
+    // The rate floor applies to a frame while it is incomplete.
+    if (decoder.buffered_bytes() == 0) {
+      frame_began.reset();
+      frame_bytes_so_far = 0;
+    } else if (!frame_began || !r.frames.empty()) {
+      frame_began = Clock::now();
+      frame_bytes_so_far = decoder.buffered_bytes();
+    } else {
+      frame_bytes_so_far += chunk.size();
     }
     {
       std::lock_guard<std::mutex> l(mu_);
@@ -724,6 +847,8 @@ int ServeMain(int argc, char** argv) {
       .Required()
       .String("--out", "DIR", "the run folder; holds the journal", &o.out_dir)
       .Required()
+      .Switch("--force", "overwrite a run folder that holds files but no journal", &o.force,
+              true)
       .String("--config", "PATH", "pipeline config (default configs/default.yaml)",
               &o.config_path)
       .Choice("--mode", "overrides the config's explore.mode", ExploreModeChoices(), &o.mode)
@@ -745,6 +870,17 @@ int ServeMain(int argc, char** argv) {
               {0.01, 3600}, &o.heartbeat_interval_s)
       .Int("--max-message-bytes", "N", "bytes of one frame's payload, at most (default 64 MiB)",
            static_cast<long>(io::kScanPayloadHeaderBytes), 4294967295L, &o.max_message_bytes)
+      .String("--token-file", "PATH",
+              "a shared secret (the file's first line, >= 16 characters) that a driver's "
+              "hello must present as \"token: <secret>\"", &o.token_file)
+      .Switch("--insecure-listen", "allow --listen beyond loopback without --token-file",
+              &o.insecure_listen, true)
+      .Double("--handshake-timeout-s", "S",
+              "a new connection's first message must arrive within S (default 5)", {0.01, 3600},
+              &o.handshake_timeout_s)
+      .Double("--min-rate-bytes-s", "B",
+              "a message that has begun must arrive at B bytes/s at least, after 5 s (default "
+              "1024; 0 = off)", {0, 1e12}, &o.min_rate_bytes_s)
       .Int("--velodyne-port", "P", "take scans from a Velodyne on this UDP port (0: any free port)",
            0, 65535, &o.velodyne_port)
       .String("--velodyne-host", "H", "address the Velodyne receiver binds (default 0.0.0.0)",

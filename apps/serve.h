@@ -65,6 +65,21 @@ struct ServeOptions {
   // the outbox (no lock of the server held). Empty: none.
   std::function<void(const char* point, int scan_id)> test_hook;
   bool quiet = false;                   // no progress lines
+  // A run folder with files but no journal is refused unless forced (then emptied); one
+  // with a journal is resumed from it.
+  bool force = false;
+  // Hostile or broken clients. A new connection must send its first complete frame within
+  // handshake_timeout_s; a frame that has begun must keep arriving at min_rate_bytes_s
+  // (after a grace of rate_grace_s), so one byte a second cannot hold the server; while a
+  // driver is served, other connections get an `error` ("busy") and are closed at once.
+  double handshake_timeout_s = 5.0;
+  double min_rate_bytes_s = 1024.0;
+  double rate_grace_s = 5.0;
+  // A shared secret (the file's first line, at least 16 characters): a driver's first
+  // frame must be a hello with a line "token: <secret>". Without one, --listen must be a
+  // loopback address unless insecure_listen.
+  std::string token_file;
+  bool insecure_listen = false;
   void Validate() const;                // throws std::invalid_argument naming the field
 };
 
@@ -80,6 +95,10 @@ struct ServeStats {
   int partial_frames = 0;       // connections that ended inside a frame (bytes discarded)
   int frame_errors = 0;         // connections closed for a framing error (CRC, size, ...)
   int idle_timeouts = 0;        // connections closed because the driver fell silent
+  int handshake_timeouts = 0;   // connections that sent no complete frame in time
+  int slow_clients = 0;         // connections closed for a frame arriving below the rate floor
+  int busy_refusals = 0;        // connections refused while another driver was served
+  int auth_failures = 0;        // connections closed for a missing or wrong token
   int queue_high_water = 0;     // most scans ever waiting in the queue
   std::size_t max_held_bytes = 0;  // most driver bytes held outside the queue
   int velodyne_scans = 0;       // Velodyne scans taken into the session
@@ -150,6 +169,9 @@ class Server {
   std::mutex log_mu_;
   PipelineOptions pipeline_;
   std::unique_ptr<Session> session_;
+  std::unique_ptr<io::RunFolderLock> lock_;  // the run folder, for the server's lifetime
+  std::string token_;                         // from token_file; empty = none
+  Eigen::AlignedBox2d map_box_;               // the map's extent after the last scan (mu_)
   std::unique_ptr<io::Journal> journal_;
   std::unique_ptr<io::TcpListener> listener_;
   std::unique_ptr<io::VelodyneUdpReceiver> velodyne_;

@@ -41,6 +41,7 @@ double TotalMs(const StageTimes& t) {
 Session::Session(const PipelineOptions& options, const SessionOptions& session)
     : session_(session) {
   ResetPeakRss();
+  if (session.claim_run_folder) lock_ = io::ClaimRunFolder(session.out_dir, session.existing);
   folder_ = std::make_unique<io::RunFolder>(session.out_dir, session.latest_link);
   // The scan store keeps poses only: the points are read back from scans/*.pcd, which
   // the run folder writes anyway (one copy of each scan on disk, not two).
@@ -80,9 +81,29 @@ Session::Session(const PipelineOptions& options, const SessionOptions& session)
 Session::~Session() = default;
 
 Decision Session::Process(const Scan& scan, const Pose2& robot) {
+  // A scan that cannot enter the map (a pose out of bounds) is answered, counted and
+  // listed, and changes nothing: not even the run folder's scans/.
+  if (std::string why = explorer_->CheckScan(scan); !why.empty()) {
+    report_.refused_scans.push_back({scan.id, why});
+    Decision d = explorer_->Replan(scan.id, why + "; scan refused, map unchanged; ");
+    d.scan_refused = true;
+    return d;
+  }
   if (session_.write_scans) folder_->WriteScan(scan);
   scan_positions_.push_back(robot.xy());
-  Decision d = explorer_->ProcessScan(scan);
+  Decision d;
+  try {
+    d = explorer_->ProcessScan(scan);
+  } catch (const std::exception& e) {
+    // Bounded input should never get here; if it does, the session goes on without it.
+    const std::string why = "scan " + std::to_string(scan.id) + ": failed in the pipeline: " +
+                            e.what();
+    report_.refused_scans.push_back({scan.id, why});
+    d = explorer_->Replan(scan.id, why + "; skipped; ");
+    d.scan_refused = true;
+    return d;
+  }
+  report_.far_points_dropped += d.far_points_dropped;
   ++report_.scans;
   report_.times_per_scan.push_back(d.times_ms);
   if (d.has_nbv3d && d.room >= 0 && session_.figure_per_scan && explorer_->voxel_model()) {

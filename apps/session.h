@@ -17,6 +17,9 @@ namespace roomex::app {
 
 struct SessionOptions {
   std::string out_dir;                 // the run folder
+  // A folder that already holds files: refused (default), or emptied first (--force).
+  io::ExistingRunFolder existing = io::ExistingRunFolder::kRefuse;
+  bool claim_run_folder = true;        // lock it here (false: the caller holds the lock)
   std::string latest_link;             // symlink to it ("" = none)
   std::string name = "session";        // world or sequence name, in titles and the report
   bool figure_per_scan = true;         // figures/scan_NNN.svg and voxels_scan_NNN.svg
@@ -59,6 +62,7 @@ class Session {
 
  private:
   SessionOptions session_;
+  std::unique_ptr<io::RunFolderLock> lock_;  // held for the whole session
   std::unique_ptr<io::RunFolder> folder_;
   std::unique_ptr<Explorer> explorer_;
   io::RunReport report_;

@@ -26,6 +26,29 @@ class StageTimer {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
+// The scan without finite returns farther than `range_m` (spurious far echoes, which would
+// otherwise grow the maps to their extent); `*dropped` counts them.
+Scan WithinRange(const Scan& scan, double range_m, int* dropped) {
+  *dropped = 0;
+  if (!scan.points_sensor) return scan;
+  const float limit2 = static_cast<float>(range_m * range_m * 1.0201);  // 1% slack for noise
+  for (const pcl::PointXYZ& p : *scan.points_sensor)
+    *dropped += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+                p.getVector3fMap().squaredNorm() > limit2;
+  if (*dropped == 0) return scan;
+  Scan out = scan;
+  auto kept = std::make_shared<Cloud>();
+  kept->reserve(scan.points_sensor->size() - *dropped);
+  for (const pcl::PointXYZ& p : *scan.points_sensor)
+    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+          p.getVector3fMap().squaredNorm() > limit2))
+      kept->push_back(p);
+  kept->width = static_cast<std::uint32_t>(kept->size());
+  kept->height = 1;
+  out.points_sensor = kept;
+  return out;
+}
+
 std::string ScanNote(int id, const std::string& what) {
   return "scan " + std::to_string(id) + ": " + what;
 }
@@ -58,11 +81,68 @@ Explorer::Explorer(const PipelineOptions& options, ScanStore scans)
 
 Explorer::~Explorer() = default;
 
+std::string Explorer::CheckPose(const Scan& scan) {
+  const std::string name = "scan " + std::to_string(scan.id);
+  const Eigen::Matrix4d& T = scan.T_world_sensor.matrix();
+  if (!T.allFinite()) return name + ": its pose is not finite";
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    return name + ": its pose's rotation is not a rotation";
+  const Vec2 xy = T.block<2, 1>(0, 3);
+  if (xy.cwiseAbs().maxCoeff() > kMaxCoordinateM)
+    return name + ": its pose lies " + std::to_string(xy.norm()) + " m from the origin, beyond " +
+           std::to_string(kMaxCoordinateM) + " m";
+  if (std::abs(T(2, 3)) > kMaxCoordinateM) return name + ": its pose's height is out of range";
+  return "";
+}
+
+std::string Explorer::CheckScanNear(const Scan& scan, const PipelineOptions& o,
+                                    const Eigen::AlignedBox2d& map_box_world) {
+  if (std::string why = CheckPose(scan); !why.empty()) return why;
+  const std::string name = "scan " + std::to_string(scan.id);
+  const Vec2 xy = scan.T_world_sensor.translation().head<2>();
+  // What it can add to the map lies within the sensor's range of its position.
+  Eigen::AlignedBox2d box(xy - Vec2::Constant(o.sensor.max_range_m),
+                          xy + Vec2::Constant(o.sensor.max_range_m));
+  if (!map_box_world.isEmpty()) box.extend(map_box_world);
+  const Vec2 size = box.sizes() + Vec2::Constant(2 * o.grid.margin_m);
+  const double cells = (std::ceil(size.x() / o.grid.resolution_m) + 1) *
+                       (std::ceil(size.y() / o.grid.resolution_m) + 1);
+  if (!(cells <= o.grid.max_cells))
+    return name + ": its pose (" + std::to_string(xy.x()) + ", " + std::to_string(xy.y()) +
+           ") is so far from the map that the grid would need " +
+           std::to_string(static_cast<long long>(std::min(cells, 9e18))) +
+           " cells, more than grid.max_cells = " +
+           std::to_string(static_cast<long long>(o.grid.max_cells));
+  return "";
+}
+
+Eigen::AlignedBox2d Explorer::MapBox() const {
+  if (s_.grid.width() == 0) return Eigen::AlignedBox2d();
+  const Vec2 lo = s_.grid.origin_world();
+  return Eigen::AlignedBox2d(
+      lo, lo + s_.grid.resolution_m() * Vec2(s_.grid.width(), s_.grid.height()));
+}
+
+std::string Explorer::CheckScan(const Scan& scan) const {
+  return CheckScanNear(scan, options_, MapBox());
+}
+
 // The per-scan recipe.
-Decision Explorer::ProcessScan(const Scan& scan) {
+Decision Explorer::ProcessScan(const Scan& input) {
   StageTimes times;
   StageTimer timer(&times);
   std::string note;
+  if (const std::string why = CheckScan(input); !why.empty()) {
+    Decision d = Decide(input.id, std::move(times), why + "; scan refused, map unchanged; ");
+    d.scan_refused = true;
+    return d;
+  }
+  int dropped_far = 0;
+  const Scan scan = WithinRange(input, options_.sensor.max_range_m, &dropped_far);
+  if (dropped_far > 0)
+    note += ScanNote(scan.id, "dropped " + std::to_string(dropped_far) +
+                                  " returns beyond the sensor's range; ");
   s_.store.Add(scan);
   s_.robot_xy = scan.T_world_sensor.translation().head<2>();
   s_.visited.push_back(s_.robot_xy);
@@ -93,12 +173,14 @@ Decision Explorer::ProcessScan(const Scan& scan) {
   timer.Lap("grid");
 
   if (mode_->IntegrateVoxels(stages_, scan, &s_)) timer.Lap("voxel");
+  note += mode_->TakeNote();
 
   dense_.Add(scan);
   timer.Lap("dense");
 
   Decision d = Decide(scan.id, std::move(times), note);
   d.new_rooms = std::move(found);
+  d.far_points_dropped = dropped_far;
   return d;
 }
 
@@ -138,9 +220,13 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
   d.note = note;
   d.jump_edges = s_.ep.JumpEdges();
   d.explored_area_m2 = s_.ep.AreaM2();
-  if (s_.grid.width() == 0) {  // nothing seen yet
-    d.kind = Decision::Kind::kExplorationDone;
-    d.note += "nothing explored";
+  if (s_.grid.width() == 0) {
+    // Nothing seen yet (an empty first scan, a refused one): that is no reason to end the
+    // exploration. Stay and scan again.
+    d.kind = Decision::Kind::kGoal;
+    d.planner = Decision::Planner::k2d;
+    d.goal = Pose2{s_.robot_xy.x(), s_.robot_xy.y(), 0.0};
+    d.note += "nothing explored yet: scan again";
     d.times_ms = std::move(times);
     return d;
   }

@@ -38,6 +38,8 @@ struct Decision {
   double explored_area_m2 = 0.0;
   std::vector<Room> new_rooms;        // rooms detected with this scan (rooms mode)
   std::string note;                   // why (e.g. a rejected polygon)
+  bool scan_refused = false;          // the scan did not enter the map (see CheckScan)
+  int far_points_dropped = 0;         // returns beyond the sensor's range, dropped
   StageTimes times_ms;
 };
 const char* ToString(Decision::Kind k);
@@ -45,14 +47,34 @@ const char* ToString(Decision::Planner p);
 
 class Explorer {
  public:
+  // Coordinates beyond this are refused outright (UTM coordinates are well inside).
+  static constexpr double kMaxCoordinateM = 1e7;
   // `scan_store_dir`: where the scan store keeps points on disk ("" = in memory).
   explicit Explorer(const PipelineOptions& options, const std::string& scan_store_dir = "");
   // With a store whose points live elsewhere (see ScanStore::PointLoader).
   Explorer(const PipelineOptions& options, ScanStore scans);
   ~Explorer();
 
-  // Runs the recipe on one scan and decides where to go next.
+  // Why `scan` cannot enter the map, or "" when it can: a pose that is not finite and
+  // rigid, or one so far from the map that the grid would outgrow grid.max_cells. A
+  // refused scan changes nothing; ProcessScan answers it with a replan on the map as it is.
+  std::string CheckScan(const Scan& scan) const;
+  // The part of CheckScan that needs no map (for a server checking a scan before it is
+  // journaled and acknowledged): the pose finite, rigid and within kMaxCoordinateM.
+  static std::string CheckPose(const Scan& scan);
+  // CheckScan against a map that covers `map_box_world` (empty: no map yet), for a
+  // caller that cannot read the explorer (another thread). The map only grows, so a scan
+  // this accepts against an older box may still be refused later, never the reverse.
+  static std::string CheckScanNear(const Scan& scan, const PipelineOptions& options,
+                                   const Eigen::AlignedBox2d& map_box_world);
+  // The explored map's extent in the world plane (empty before the first scan).
+  Eigen::AlignedBox2d MapBox() const;
+  // Runs the recipe on one scan and decides where to go next. Returns beyond the sensor's
+  // range (a spurious far echo) are dropped and counted first.
   Decision ProcessScan(const Scan& scan);
+  // The decision on the map as it is, without a new scan (after a scan that could not be
+  // used); `note` says why.
+  Decision Replan(int scan_id, const std::string& note) { return Decide(scan_id, {}, note); }
   // Forget a goal the robot reported it cannot reach; returns the next best decision
   // for the same map (or done when nothing is left).
   Decision GoalUnreachable(const Vec2& goal_world);

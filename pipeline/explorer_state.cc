@@ -20,6 +20,7 @@ const char* ToString(RoomProgress::ClosedBecause c) {
     case RoomProgress::ClosedBecause::kNoScannerLayer: return "no voxel layer at scanner height";
     case RoomProgress::ClosedBecause::kScanLimit: return "scan limit";
     case RoomProgress::ClosedBecause::kCannotEnter: return "no reachable position inside";
+    case RoomProgress::ClosedBecause::kModelTooLarge: return "voxel model over voxel.max_voxels";
   }
   return "?";
 }

@@ -24,6 +24,7 @@ struct RoomProgress {
     kNoScannerLayer,  // the room's box holds no layer at the scanner's height
     kScanLimit,       // explore.max_scans_per_room 3D scans were taken
     kCannotEnter,     // no reachable position inside the room (it was never entered)
+    kModelTooLarge,   // its cuboid spans more than voxel.max_voxels (no 3D phase)
   };
   Status status = Status::kPending;
   int scans_3d = 0;               // scans taken on its 3D goals

@@ -74,6 +74,12 @@ class RoomsMode : public ModePolicy {
     return true;
   }
 
+  std::string TakeNote() const {
+    std::string n;
+    n.swap(note_);
+    return n;
+  }
+
   bool Decide3d(const ModeStages& st, const DistanceField& distances, ExplorerState* s,
                 Decision* d, StageTimes* times) const override {
     if (!s->model || s->active_room < 0) return false;
@@ -119,15 +125,25 @@ class RoomsMode : public ModePolicy {
   }
 
  private:
+  mutable std::string note_;  // what the last step could not do, for the decision's note
   // The room's model over its cuboid; every stored scan taken inside builds it.
-  static void Activate(const PipelineOptions& o, int r, ExplorerState* s) {
+  void Activate(const PipelineOptions& o, int r, ExplorerState* s) const {
     const Room& room = s->rooms[r];
     Eigen::AlignedBox3d box = room.cuboid;
     box.min().head<2>().array() -= o.voxel.xy_margin_m;
     box.max().head<2>().array() += o.voxel.xy_margin_m;
     box.min().z() = 0.0;
     box.max().z() = o.rooms.wall_height_m + o.voxel.ceiling_margin_m;
-    s->model = std::make_unique<VoxelModel>(o.voxel, box, room.polygon, true);
+    try {
+      s->model = std::make_unique<VoxelModel>(o.voxel, box, room.polygon, true);
+    } catch (const std::length_error& e) {
+      // A room too large for one model at this voxel size gets no 3D phase (and says so)
+      // rather than taking the machine's memory.
+      s->progress[r].status = RoomProgress::Status::kDone;
+      s->progress[r].closed_because = RoomProgress::ClosedBecause::kModelTooLarge;
+      note_ += "room " + std::to_string(r) + ": " + e.what() + "; ";
+      return;
+    }
     s->active_room = r;
     RoomProgress& p = s->progress[r];
     p.status = RoomProgress::Status::kActive;
@@ -156,13 +172,28 @@ class RoomsMode : public ModePolicy {
 };
 
 class Global3dMode : public ModePolicy {
+ private:
+  mutable std::string note_;
+
  public:
   bool IntegrateVoxels(const ModeStages& st, const Scan& scan, ExplorerState* s) const override {
     const Eigen::AlignedBox3d bounds = ExploredBoundsOf(*s, st.options);
-    if (!s->model) s->model = std::make_unique<VoxelModel>(st.options.voxel, bounds, Ring2{}, false);
-    s->model->Grow(bounds);
+    try {
+      if (!s->model)
+        s->model = std::make_unique<VoxelModel>(st.options.voxel, bounds, Ring2{}, false);
+      s->model->Grow(bounds);
+    } catch (const std::length_error& e) {
+      // The one model of everything is over its budget: it keeps the extent it has.
+      note_ += std::string(e.what()) + "; the global model stops growing; ";
+    }
     IntegrateIntoModel(st.options, scan, s);
     return true;
+  }
+
+  std::string TakeNote() const {
+    std::string n;
+    n.swap(note_);
+    return n;
   }
 
   bool Decide3d(const ModeStages& st, const DistanceField& distances, ExplorerState* s,

@@ -46,6 +46,9 @@ class ModePolicy {
                         StageTimes*) const {
     return false;
   }
+  // What the mode could not do on this scan (e.g. a room over the voxel budget), for the
+  // decision's note; cleared by the call.
+  virtual std::string TakeNote() const { return {}; }
   // When the 2D planner has no frontier left; true when it chose a goal.
   virtual bool DecideWithoutFrontier(const ModeStages&, const DistanceField&, ExplorerState*,
                                      Decision*) const {

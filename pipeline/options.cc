@@ -41,6 +41,11 @@ void PipelineOptions::Validate() const {
   room_entry.Validate();
   dense.Validate();
   explore.Validate();
+  // The planner's grid: finer than 2 cm costs seconds per scan on a 500 m^2 office and
+  // buys nothing (the robot's radius is tens of centimetres).
+  RequireOption(grid.resolution_m >= 0.02, "grid.resolution_m",
+                "must be at least 0.02 m for the planner's map (" +
+                    std::to_string(grid.resolution_m) + " m would cost seconds per scan)");
   RequireOption(nbv2d.candidate_distance_m > sensor.min_range_m, "nbv2d.candidate_distance_m",
                 "must exceed sensor.min_range_m (paper section 2)");
 }

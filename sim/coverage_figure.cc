@@ -101,6 +101,7 @@ void WriteCoverageFigure(const std::string& path, const World& world,
     GridOptions go;
     go.resolution_m = std::clamp(pix, 0.005, 1.0);
     go.robot_radius_m = 0.0;
+    go.max_cells = 2e8;  // a raster of the true world, bounded by the world's own budget
     go.margin_m = 0.0;
     const OccupancyGrid walls =
         RasterizeBand(world.mesh, options.wall_z_m - 0.025, options.wall_z_m + 0.025, go);

@@ -73,6 +73,7 @@ GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, doub
   GridOptions go;
   go.resolution_m = resolution_m;
   go.robot_radius_m = 0.0;
+  go.max_cells = 2e8;  // a raster of the true world, bounded by the world's own budget
   go.margin_m = 0.5;
   OccupancyGrid g = RasterizeBand(world.mesh, scanner_height_m - half_band_m,
                                   scanner_height_m + half_band_m, go);

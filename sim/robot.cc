@@ -23,6 +23,7 @@ GridOptions CollisionGridOptions(const RobotOptions& o) {
   o.Validate();
   GridOptions g;
   g.resolution_m = o.resolution_m;
+  g.max_cells = 2e8;  // a raster of the true world, bounded by the world's own budget
   g.robot_radius_m = o.radius_m;
   g.margin_m = 1.0;
   g.clearance_tolerance_m = 0.0;  // the true world is exact: the full radius is kept

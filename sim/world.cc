@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 namespace roomex::sim {
@@ -52,14 +53,43 @@ Eigen::AlignedBox3d TriangleMesh::Bounds() const {
   return box;
 }
 
+void CheckWorldBudget(const std::string& path, const World& world) {
+  if (world.mesh.triangles.size() > kMaxWorldTriangles)
+    throw std::runtime_error(path + ": " + std::to_string(world.mesh.triangles.size()) +
+                             " triangles, more than the " + std::to_string(kMaxWorldTriangles) +
+                             " a world may have");
+  for (const auto& vertex : world.mesh.vertices) {
+    const Eigen::Vector3d v = vertex.template cast<double>();
+    if (v.allFinite() && v.cwiseAbs().maxCoeff() <= kMaxWorldExtentM) continue;
+    {
+      std::ostringstream os;
+      os << path << ": a vertex at (" << v.x() << ", " << v.y() << ", " << v.z()
+         << ") m lies beyond the world extent of +-" << kMaxWorldExtentM
+         << " m (a coordinate, size or thickness far too large?)";
+      throw std::runtime_error(os.str());
+    }
+  }
+  const Vec2 s = world.start.xy();
+  if (!s.allFinite() || s.cwiseAbs().maxCoeff() > kMaxWorldExtentM) {
+    std::ostringstream os;
+    os << path << ": the start (" << s.x() << ", " << s.y() << ") lies beyond the world extent of +-"
+       << kMaxWorldExtentM << " m";
+    throw std::runtime_error(os.str());
+  }
+}
+
 World World::LoadAny(const std::string& path, const FloorPlanOptions& png,
                      const MeshOptions& mesh) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
-  if (ext == ".yaml" || ext == ".yml") return LoadYamlWorld(path);
-  if (ext == ".png") return LoadFloorPlanPng(path, png);
-  if (ext == ".stl" || ext == ".obj") return LoadMesh(path, mesh);
+  auto checked = [&path](World w) {
+    CheckWorldBudget(path, w);
+    return w;
+  };
+  if (ext == ".yaml" || ext == ".yml") return checked(LoadYamlWorld(path));
+  if (ext == ".png") return checked(LoadFloorPlanPng(path, png));
+  if (ext == ".stl" || ext == ".obj") return checked(LoadMesh(path, mesh));
   throw std::runtime_error(path + ": unknown world format '" + ext +
                            "' (expected .yaml, .yml, .png, .stl or .obj)");
 }

@@ -53,6 +53,16 @@ struct World {
                        const MeshOptions& mesh = {});
 };
 
+// The budget every world is held to, checked before anything is sized by it: a world
+// lies within kMaxWorldExtentM of the origin (a 20 km square) and has at most
+// kMaxWorldTriangles triangles; a floor plan has at most kMaxFloorPlanPixels pixels.
+inline constexpr double kMaxWorldExtentM = 10000.0;
+inline constexpr std::size_t kMaxWorldTriangles = 4000000;
+inline constexpr double kMaxFloorPlanPixels = 25e6;  // 5000 x 5000 (250 x 250 m at 5 cm)
+// Throws std::runtime_error naming `path` when `world` is over the budget or its start is
+// not a finite point inside its extent.
+void CheckWorldBudget(const std::string& path, const World& world);
+
 // Loaders, one per format. Each throws std::runtime_error naming the file.
 World LoadYamlWorld(const std::string& path);
 World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options);

@@ -9,6 +9,8 @@
 #include <limits>
 #include <filesystem>
 #include <map>
+#include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -77,6 +79,12 @@ void Extrude(const cv::Mat1b& cls, const FloorPlanOptions& o, TriangleMesh* mesh
     const double height_m = cls_value == 2 ? o.furniture_height_m : o.wall_height_m;
     const double x0 = c0 * res, x1 = c1 * res;
     const double y0 = (cls.rows - r1) * res, y1 = (cls.rows - r0) * res;
+    // 12 triangles a box: stop at the world's triangle budget, not at the machine's
+    // memory (a checkerboard of single pixels is millions of boxes).
+    if (mesh->triangles.size() + 12 > kMaxWorldTriangles)
+      throw std::runtime_error("the floor plan extrudes to more than " +
+                               std::to_string(kMaxWorldTriangles) +
+                               " triangles (too fine a pattern of walls and free space)");
     mesh->AddBox({0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * height_m},
                  {x1 - x0, y1 - y0, height_m}, 0.0);
   };
@@ -162,6 +170,30 @@ World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options)
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw std::runtime_error(path + ": floor plan image does not exist or is not a file");
   }
+  // The PNG signature and the IHDR's size before anything is decoded: a 1 MB file can
+  // declare 32000 x 32000 pixels, and a BMP named .png is not a floor plan.
+  {
+    unsigned char head[24] = {0};
+    std::ifstream in(path, std::ios::binary);
+    in.read(reinterpret_cast<char*>(head), sizeof(head));
+    static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (in.gcount() < 24 || std::memcmp(head, kSignature, 8) != 0 ||
+        std::memcmp(head + 12, "IHDR", 4) != 0)
+      throw std::runtime_error(path + ": not a PNG file (no PNG signature and IHDR header)");
+    auto be32 = [&head](int at) {
+      return (static_cast<std::uint32_t>(head[at]) << 24) | (static_cast<std::uint32_t>(head[at + 1]) << 16) |
+             (static_cast<std::uint32_t>(head[at + 2]) << 8) | static_cast<std::uint32_t>(head[at + 3]);
+    };
+    const double w = be32(16), h = be32(20);
+    if (w * h > kMaxFloorPlanPixels)
+      throw std::runtime_error(path + ": the floor plan declares " + std::to_string(be32(16)) +
+                               " x " + std::to_string(be32(20)) + " pixels, more than the " +
+                               std::to_string(static_cast<long long>(kMaxFloorPlanPixels)) +
+                               " a floor plan may have");
+    if (w < 2 || h < 2)
+      throw std::runtime_error(path + ": a floor plan of " + std::to_string(be32(16)) + " x " +
+                               std::to_string(be32(20)) + " pixels has nothing to explore");
+  }
   cv::Mat image;
   try {
     image = cv::imread(path, cv::IMREAD_GRAYSCALE);
@@ -179,7 +211,11 @@ World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options)
   World world;
   world.name = std::filesystem::path(path).stem().string();
   world.wall_height_m = options.wall_height_m;
-  Extrude(cls, options, &world.mesh);
+  try {
+    Extrude(cls, options, &world.mesh);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
   if (options.floor_and_ceiling) {
     const double w_m = image.cols * options.resolution_m, h_m = image.rows * options.resolution_m;
     world.mesh.AddBox({0.5 * w_m, 0.5 * h_m, -0.5 * kSlabThickness_m}, {w_m, h_m, kSlabThickness_m}, 0.0);

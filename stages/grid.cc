@@ -45,9 +45,12 @@ void Edt1d(const std::vector<double>& f, int n, std::vector<double>* d, std::vec
 }  // namespace
 
 void GridOptions::Validate() const {
-  RequireOption(resolution_m >= 0.005 && resolution_m <= 1.0, "grid.resolution_m", "must be in [0.005, 1]");
+  RequireOption(resolution_m >= 0.005 && resolution_m <= 1.0, "grid.resolution_m",
+                "must be in [0.005, 1] m");
   RequireOption(robot_radius_m >= 0.0 && robot_radius_m < 5.0, "grid.robot_radius_m", "must be in [0, 5)");
-  RequireOption(margin_m >= 0.0, "grid.margin_m", "must be >= 0");
+  RequireOption(margin_m >= 0.0 && margin_m <= 20.0, "grid.margin_m", "must be in [0, 20] m");
+  RequireOption(max_cells >= 1e4 && max_cells <= 2e8, "grid.max_cells",
+                "must be in [1e4, 2e8] (about 20 bytes a cell)");
   RequireOption(clearance_tolerance_m >= 0.0 && clearance_tolerance_m < 1.0, "grid.clearance_tolerance_m",
           "must be in [0, 1)");
 }
@@ -93,6 +96,19 @@ void OccupancyGrid::Resize(const Vec2& min_world, const Vec2& max_world) {
   EnsureContains(min_world, max_world);
 }
 
+double OccupancyGrid::CellsToContain(const Vec2& lo, const Vec2& hi) const {
+  const double res = options_.resolution_m;
+  Vec2 new_lo = lo - Vec2::Constant(options_.margin_m);
+  Vec2 new_hi = hi + Vec2::Constant(options_.margin_m);
+  if (width_ > 0) {
+    new_lo = new_lo.cwiseMin(origin_);
+    new_hi = new_hi.cwiseMax(origin_ + res * Vec2(width_, height_));
+  }
+  const double cells = std::ceil((new_hi.x() - new_lo.x()) / res + 1) *
+                       std::ceil((new_hi.y() - new_lo.y()) / res + 1);
+  return std::isfinite(cells) ? cells : std::numeric_limits<double>::infinity();
+}
+
 void OccupancyGrid::EnsureContains(const Vec2& lo, const Vec2& hi) {
   const double res = options_.resolution_m;
   if (width_ > 0) {
@@ -100,6 +116,13 @@ void OccupancyGrid::EnsureContains(const Vec2& lo, const Vec2& hi) {
     if (lo.x() >= origin_.x() && lo.y() >= origin_.y() && hi.x() < top.x() && hi.y() < top.y())
       return;
   }
+  const double cells = CellsToContain(lo, hi);
+  if (!(cells <= options_.max_cells))
+    throw std::length_error("grid: growing to contain [" + std::to_string(lo.x()) + ", " +
+                            std::to_string(lo.y()) + "] .. [" + std::to_string(hi.x()) + ", " +
+                            std::to_string(hi.y()) + "] m needs " + std::to_string(cells) +
+                            " cells, more than grid.max_cells = " +
+                            std::to_string(options_.max_cells));
   Vec2 new_lo = lo - Vec2::Constant(options_.margin_m);
   Vec2 new_hi = hi + Vec2::Constant(options_.margin_m);
   if (width_ > 0) {

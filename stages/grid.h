@@ -18,6 +18,9 @@ struct GridOptions {
   // passage the robot just drove through can look too narrow by a cell: traversable
   // cells need a clearance above robot_radius_m minus this.
   double clearance_tolerance_m = 0.0;
+  // The most cells the grid may hold (about 20 bytes each with the planner's layers):
+  // 25 M cells at 0.05 m is 62,500 m^2, e.g. 250 x 250 m. Growing past it is refused.
+  double max_cells = 25e6;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -26,6 +29,7 @@ struct GridOptions {
     v("robot_radius_m", robot_radius_m);
     v("margin_m", margin_m);
     v("clearance_tolerance_m", clearance_tolerance_m);
+    v("max_cells", max_cells);
   }
   void Validate() const;
 };
@@ -58,6 +62,10 @@ class OccupancyGrid {
   double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
   // Clearance a traversable cell needs: the robot radius less the tolerance.
   double RequiredClearanceM() const;
+
+  // Cells the grid would hold after growing to contain [min_world, max_world] (with its
+  // margin); growing beyond options().max_cells throws std::length_error naming it.
+  double CellsToContain(const Vec2& min_world, const Vec2& max_world) const;
 
   CellIndex ToCell(const Vec2& p_world) const;
   Vec2 ToWorld(const CellIndex& c) const;  // cell centre

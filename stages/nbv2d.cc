@@ -46,7 +46,12 @@ void Nbv2dOptions::Validate() const {
   RequireOption(visited_radius_m >= 0.0, "nbv2d.visited_radius_m", "must be >= 0");
   RequireOption(min_path_m > 0.0, "nbv2d.min_path_m", "must be > 0");
   RequireOption(closed_probe_m > 0.0, "nbv2d.closed_probe_m", "must be > 0");
-  RequireOption(fallback_radius_m >= 0.0, "nbv2d.fallback_radius_m", "must be >= 0");
+  RequireOption(fallback_radius_m >= 0.0 && fallback_radius_m <= 100.0, "nbv2d.fallback_radius_m",
+                "must be in [0, 100] m");
+  RequireOption(search_max_m <= 100.0, "nbv2d.search_max_m", "must be at most 100 m");
+  RequireOption(search_step_m >= 0.001, "nbv2d.search_step_m", "must be at least 0.001 m");
+  RequireOption(search_max_m / search_step_m <= 10000.0, "nbv2d.search_step_m",
+                "with nbv2d.search_max_m gives more than 10000 search steps per candidate");
   RequireOption(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "nbv2d.min_open_fraction",
           "must be in [0, 1]");
 }

@@ -7,9 +7,15 @@
 
 namespace roomex {
 namespace {
+// Steps from lo to hi; in double, so a tiny step cannot overflow the count (Validate
+// bounds it first).
+double StepCount(double lo, double hi, double step) {
+  return std::floor((hi - lo) / step + 1e-9) + 1;
+}
 std::vector<double> Steps(double lo, double hi, double step, bool drop_wrap) {
   std::vector<double> out;
-  const int n = static_cast<int>(std::floor((hi - lo) / step + 1e-9)) + 1;
+  const double count = StepCount(lo, hi, step);
+  const int n = count > 0 && count <= 1e7 ? static_cast<int>(count) : 0;
   for (int i = 0; i < n; ++i) out.push_back(lo + i * step);
   // A full turn would repeat its first direction at the end.
   if (drop_wrap && out.size() > 1 && std::abs(out.back() - out.front() - 360.0) < 1e-9)
@@ -41,6 +47,19 @@ void SensorOptions::Validate() const {
               elevation_max_deg >= elevation_min_deg, "sensor.elevation_min_deg", "elevations must satisfy -90 <= min <= max <= 90");
   for (double e : beam_elevations_deg)
     RequireOption(e >= -90.0 && e <= 90.0, "sensor.beam_elevations_deg", "every beam must be in [-90, 90]");
+  // The beam budget: every scan the simulator takes and every 3D view scored is this
+  // many rays. 4 M rays is a 0.1 x 0.1 degree scanner over the full sphere.
+  RequireOption(beam_elevations_deg.size() <= 100000, "sensor.beam_elevations_deg",
+                "at most 100000 beams (got " + std::to_string(beam_elevations_deg.size()) + ")");
+  const double azimuths = StepCount(azimuth_min_deg, azimuth_max_deg, azimuth_step_deg);
+  const double elevations =
+      beam_elevations_deg.empty()
+          ? StepCount(elevation_min_deg, elevation_max_deg, elevation_step_deg)
+          : static_cast<double>(beam_elevations_deg.size());
+  RequireOption(azimuths * elevations <= 4e6, "sensor.azimuth_step_deg",
+                "with sensor.elevation_step_deg (or beam_elevations_deg) gives " +
+                    std::to_string(static_cast<long long>(std::min(azimuths * elevations, 9e18))) +
+                    " rays a scan, more than the budget of 4000000 (about 48 MB a scan)");
 }
 
 }  // namespace roomex

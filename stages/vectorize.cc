@@ -74,8 +74,8 @@ void FitLinePolar(const std::vector<Vec2>& points, const Vec2& origin, double* r
 void VectorizeOptions::Validate() const {
   RequireOption(delta_rho_m > 0.0 && delta_rho_m < 1.0, "vectorize.delta_rho_m", "must be in (0, 1)");
   RequireOption(pixel_m > 0.001 && pixel_m <= 0.5, "vectorize.pixel_m", "must be in (0.001, 0.5]");
-  RequireOption(hough_theta_deg > 0.0 && hough_theta_deg <= 10.0, "vectorize.hough_theta_deg",
-          "must be in (0, 10]");
+  RequireOption(hough_theta_deg >= 0.05 && hough_theta_deg <= 10.0, "vectorize.hough_theta_deg",
+                "must be in [0.05, 10] degrees (finer makes OpenCV's accumulator gigabytes)");
   RequireOption(hough_votes >= 2, "vectorize.hough_votes", "must be >= 2");
   RequireOption(hough_min_length_m > 0.0, "vectorize.hough_min_length_m", "must be > 0");
   RequireOption(hough_max_gap_m >= 0.0, "vectorize.hough_max_gap_m", "must be >= 0");

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 #include <stdexcept>
 
 namespace roomex {
@@ -33,6 +35,8 @@ void VoxelOptions::Validate() const {
     throw std::invalid_argument("voxel.prob_hit: must be in (0.5, 1)");
   if (!(prob_miss > 0.0 && prob_miss < 0.5))
     throw std::invalid_argument("voxel.prob_miss: must be in (0, 0.5)");
+  RequireOption(max_voxels >= 1e3 && max_voxels <= 2e8, "voxel.max_voxels",
+                "must be in [1e3, 2e8]");
 }
 
 struct VoxelModel::Impl {
@@ -68,6 +72,24 @@ bool ClipSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 
 }  // namespace
 
+double VoxelModel::VoxelsToSpan(const Eigen::AlignedBox3d& b, double voxel_size_m) {
+  double n = 1;
+  for (int i = 0; i < 3; ++i) n *= std::ceil((b.max()[i] - b.min()[i]) / voxel_size_m) + 1;
+  return std::isfinite(n) ? n : std::numeric_limits<double>::infinity();
+}
+
+namespace {
+void CheckVoxelBudget(const Eigen::AlignedBox3d& b, const VoxelOptions& o) {
+  const double n = VoxelModel::VoxelsToSpan(b, o.voxel_size_m);
+  if (!(n <= o.max_voxels))
+    throw std::length_error("voxel model: a cuboid of " + std::to_string(b.sizes().x()) + " x " +
+                            std::to_string(b.sizes().y()) + " x " + std::to_string(b.sizes().z()) +
+                            " m at voxel.voxel_size_m = " + std::to_string(o.voxel_size_m) +
+                            " needs " + std::to_string(n) + " voxels, more than voxel.max_voxels = " +
+                            std::to_string(o.max_voxels));
+}
+}  // namespace
+
 VoxelModel::VoxelModel(const VoxelOptions& options, const Eigen::AlignedBox3d& bounds_world,
                        Ring2 footprint, bool clip)
     : impl_(std::make_unique<Impl>(options.voxel_size_m)),
@@ -77,6 +99,7 @@ VoxelModel::VoxelModel(const VoxelOptions& options, const Eigen::AlignedBox3d& b
   options_.Validate();
   if (bounds_world.isEmpty())
     throw std::invalid_argument("VoxelModel: empty cuboid");
+  CheckVoxelBudget(bounds_world, options_);
   impl_->tree.setProbHit(options_.prob_hit);
   impl_->tree.setProbMiss(options_.prob_miss);
   Eigen::AlignedBox3d b = bounds_world;
@@ -123,6 +146,7 @@ int VoxelModel::Layer(double z_world) const {
 }
 
 void VoxelModel::Grow(const Eigen::AlignedBox3d& bounds_world) {
+  CheckVoxelBudget(bounds_world.merged(this->bounds_world()), options_);
   Eigen::AlignedBox3d b = bounds_world;
   b.min().z() = std::max(b.min().z(), 0.0);
   octomap::OcTreeKey lo, hi;

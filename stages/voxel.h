@@ -29,6 +29,9 @@ struct VoxelOptions {
   double floor_snap_m = 0.05;    // returns this far below z = 0 count as floor
   double prob_hit = 0.7;         // OctoMap occupancy update of a ray's end voxel
   double prob_miss = 0.4;        // OctoMap occupancy update of a voxel a ray crosses
+  // The most voxels one model may span (the dense snapshot is a byte each, the octree
+  // tens): 16 M voxels is a 16 x 16 x 2.8 m room at 0.05 m. A larger cuboid is refused.
+  double max_voxels = 16e6;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -39,6 +42,7 @@ struct VoxelOptions {
     v("floor_snap_m", floor_snap_m);
     v("prob_hit", prob_hit);
     v("prob_miss", prob_miss);
+    v("max_voxels", max_voxels);
   }
   void Validate() const;         // throws std::invalid_argument naming the field
 };
@@ -53,6 +57,7 @@ using VoxelIndex = Eigen::Vector3i;  // (ix, iy, iz) in the cuboid, 0-based
 // empty means every column. Rays are clipped to the cuboid when `clip` is true.
 class VoxelModel {
  public:
+  // Throws std::length_error naming voxel.max_voxels when the cuboid spans more voxels.
   VoxelModel(const VoxelOptions& options, const Eigen::AlignedBox3d& bounds_world,
              Ring2 footprint = {}, bool clip = true);
   ~VoxelModel();
@@ -67,7 +72,10 @@ class VoxelModel {
   // robot's body stood there, so that space is known free even where the scanner's
   // lowest beam cannot look (the blind cone under the scanner).
   void ClearCylinder(const Vec2& xy_world, double radius_m, double z_lo_m, double z_hi_m);
-  // Grows the cuboid to contain `bounds_world` (global3d); the footprint is kept.
+  // Voxels a cuboid over `bounds_world` would span at `voxel_size_m` (for budget checks).
+  static double VoxelsToSpan(const Eigen::AlignedBox3d& bounds_world, double voxel_size_m);
+  // Grows the cuboid to contain `bounds_world` (global3d); the footprint is kept. Throws
+  // std::length_error, changing nothing, when that would exceed voxel.max_voxels.
   void Grow(const Eigen::AlignedBox3d& bounds_world);
 
   // The dense snapshot.

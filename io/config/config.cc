@@ -34,7 +34,12 @@ std::string KindOf(const YAML::Node& node) {
     case YAML::NodeType::Null:
       return "nothing (null)";
     case YAML::NodeType::Scalar:
-      return "\"" + node.Scalar() + "\"";
+      // At most a short excerpt: a file that is not YAML (sensor: /etc/passwd) reads as
+      // one long scalar, and its text does not belong in an error message.
+      return node.Scalar().size() <= 40 ? "\"" + node.Scalar() + "\""
+                                        : "\"" + node.Scalar().substr(0, 32) + "...\" (" +
+                                              std::to_string(node.Scalar().size()) +
+                                              " characters; not a YAML map?)";
     case YAML::NodeType::Sequence:
       return "a list";
     case YAML::NodeType::Map:
@@ -288,16 +293,30 @@ YAML::Node ParseYaml(const std::string& text, const std::string& origin) {
   }
 }
 
+// A config is a regular file of at most this many bytes (a FIFO would block, /dev/zero
+// never end).
+constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;
+
 std::string ReadFileText(const std::string& path) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw ConfigError(path + ": config file not found");
-  if (fs::is_directory(path, ec)) throw ConfigError(path + ": is a directory, not a file");
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw ConfigError(path + ": config file not found");
+  if (fs::is_directory(st)) throw ConfigError(path + ": is a directory, not a file");
+  if (!fs::is_regular_file(st))
+    throw ConfigError(path + ": not a regular file (a device, FIFO or socket); a config is a "
+                             "YAML file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw ConfigError(path + ": cannot read its size: " + ec.message());
+  if (size > kMaxConfigBytes)
+    throw ConfigError(path + ": " + std::to_string(size) + " bytes, more than a config's " +
+                      std::to_string(kMaxConfigBytes) + "; is this the right file?");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open config file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text(static_cast<std::size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw ConfigError(path + ": cannot read config file");
-  return text.str();
+  return text;
 }
 
 // Reads the keys of a sensor (a sensor file's top level or an inline `sensor:` map).

@@ -62,6 +62,7 @@ long long TrailingNumber(const std::string& stem) {
 // The scan files of one folder, by format.
 struct Listing {
   std::vector<std::string> pcd, ply, uos;
+  std::vector<std::pair<std::string, std::string>> not_files;  // path, why
   std::size_t total() const { return pcd.size() + ply.size() + uos.size(); }
 };
 
@@ -69,9 +70,22 @@ Listing List(const fs::path& dir) {
   Listing l;
   std::error_code ec;
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-    if (!e.is_regular_file(ec)) continue;
     const std::string ext = Ext(e.path());
     const std::string name = e.path().filename().string();
+    const bool scan_like = ext == ".pcd" || ext == ".ply" || (ext == ".3d" && name.rfind("scan", 0) == 0);
+    std::error_code st_ec;
+    const fs::file_status st = fs::status(e.path(), st_ec);  // follows symlinks
+    if (!fs::is_regular_file(st)) {
+      // A FIFO would block the reader, a link to /dev/zero never end, a link loop fail:
+      // a scan-named entry that is not a regular file is listed as skipped, never opened.
+      if (scan_like && !fs::is_directory(st))
+        l.not_files.emplace_back(e.path().string(),
+                                 st_ec ? "cannot be read: " + st_ec.message()
+                                 : fs::is_fifo(st)      ? "a FIFO, not a regular file"
+                                 : fs::exists(st)       ? "not a regular file (a device or socket)"
+                                                        : "a dangling link");
+      continue;
+    }
     if (ext == ".pcd") l.pcd.push_back(e.path().string());
     else if (ext == ".ply") l.ply.push_back(e.path().string());
     else if (ext == ".3d" && name.rfind("scan", 0) == 0) l.uos.push_back(e.path().string());
@@ -151,6 +165,7 @@ void SequenceReader::FindScans(const std::string& dir) {
     if (l.total() > 0) scan_dir_ = (fs::path(dir) / "scans").string();
   }
   if (l.total() == 0) l = List(dir);
+  for (const auto& [path, why] : l.not_files) not_files_.push_back({path, path + ": " + why});
   const int formats = !l.pcd.empty() + !l.ply.empty() + !l.uos.empty();
   if (formats == 0)
     throw std::runtime_error(dir + ": no scans (*.pcd, *.ply or scanNNN.3d) in it or in its scans/");

@@ -70,6 +70,14 @@ class SequenceReader {
   const std::vector<int>& ids() const { return ids_; }
   const std::vector<Eigen::Isometry3d>& poses() const { return poses_; }
 
+  // Entries of the scan folder named like scans that are not regular files (a FIFO, a
+  // link to a device, a link loop): never opened, each with the reason.
+  struct NotAFile {
+    std::string path;
+    std::string reason;
+  };
+  const std::vector<NotAFile>& not_files() const { return not_files_; }
+
   // Reads scan `index` (0-based). Throws FormatError naming the file.
   SequenceScan Read(std::size_t index) const;
   // The scan after the last one returned, or nullopt after the last scan.
@@ -87,6 +95,7 @@ class SequenceReader {
   std::string pose_file_;
   bool use_frames_ = false;  // 3dtk: .frames rather than .pose
   std::vector<std::string> paths_;
+  std::vector<NotAFile> not_files_;
   std::vector<int> ids_;
   std::vector<double> stamps_s_;
   std::vector<Eigen::Isometry3d> poses_;

@@ -45,6 +45,60 @@ void SyncDirectory(const std::string& file) {
   if (rc != 0) throw JournalError(dir.string() + ": cannot sync the directory: " + why);
 }
 
+// Whether a complete, CRC-valid scan frame starts at `at` in the file.
+bool ValidRecordAt(std::ifstream& in, uint64_t at, uint64_t file_bytes,
+                   const JournalOptions& options) {
+  FrameDecoderOptions fo;
+  fo.max_payload_bytes = options.max_record_bytes;
+  FrameDecoder decoder(fo);
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(at));
+  std::string buf(static_cast<std::size_t>(std::min<uint64_t>(kReadChunkBytes, file_bytes - at)),
+                  '\0');
+  for (uint64_t left = file_bytes - at; left > 0;) {
+    in.read(buf.data(), static_cast<std::streamsize>(std::min<uint64_t>(buf.size(), left)));
+    const std::size_t n = static_cast<std::size_t>(in.gcount());
+    if (n == 0) return false;
+    left -= n;
+    const FrameDecoder::Result fed = decoder.Feed(std::string_view(buf.data(), n));
+    if (!fed.frames.empty()) return fed.frames.front().type == MessageType::kScan;
+    if (!fed.ok()) return false;
+  }
+  return false;
+}
+
+// The offset of the first complete, CRC-valid scan frame that starts after `from`
+// (exclusive), or -1 when none does. A record whose length runs past the end of the
+// file is a torn tail only when nothing valid follows it: a flipped bit in a length
+// field looks the same, and is told apart by the records after it.
+int64_t NextValidRecordAfter(const std::string& path, uint64_t from, uint64_t file_bytes,
+                             const JournalOptions& options) {
+  constexpr int kMaxCandidates = 4096;  // magic look-alikes checked at most
+  std::ifstream scan(path, std::ios::binary);
+  std::ifstream probe(path, std::ios::binary);
+  if (!scan || !probe) throw JournalError(path + ": cannot reopen the journal to check its tail");
+  const std::string_view magic(kFrameMagic, 4);
+  std::string buf;
+  int candidates = 0;
+  for (uint64_t base = from + 1; base + kFrameHeaderBytes <= file_bytes;) {
+    buf.assign(static_cast<std::size_t>(std::min<uint64_t>(kReadChunkBytes, file_bytes - base)),
+               '\0');
+    scan.clear();
+    scan.seekg(static_cast<std::streamoff>(base));
+    scan.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    buf.resize(static_cast<std::size_t>(scan.gcount()));
+    if (buf.size() < magic.size()) break;
+    for (std::size_t pos = buf.find(magic); pos != std::string::npos; pos = buf.find(magic, pos + 1)) {
+      if (++candidates > kMaxCandidates) return -1;
+      if (ValidRecordAt(probe, base + pos, file_bytes, options))
+        return static_cast<int64_t>(base + pos);
+    }
+    if (base + buf.size() >= file_bytes) break;
+    base += buf.size() - (magic.size() - 1);  // a magic may straddle two chunks
+  }
+  return -1;
+}
+
 }  // namespace
 
 const char* ToString(JournalRecovery::Status s) {
@@ -152,6 +206,15 @@ JournalRecovery RecoverJournal(const std::string& path, const JournalOptions& op
   if (in.bad()) throw JournalError(path + ": read error");
   const FrameDecoder::Result end = decoder.Finish();
   if (!end.ok()) {
+    // Only the last, incomplete record is a torn tail. A valid record further on means
+    // the "incomplete" one is damaged (its length field, most likely): corruption, which
+    // is never repaired by cutting acknowledged records away.
+    const int64_t next = NextValidRecordAfter(path, r.valid_bytes, r.file_bytes, options);
+    if (next >= 0) {
+      corrupt(r.valid_bytes, "its length runs past the end of the file, but a valid record "
+                             "follows at byte offset " + std::to_string(next));
+      return r;
+    }
     r.status = JournalRecovery::Status::kTornTail;
     r.dropped_bytes = r.file_bytes - r.valid_bytes;
     r.message = path + ": torn tail after record " + std::to_string(r.records) + ": " +

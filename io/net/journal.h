@@ -7,9 +7,11 @@
 // length, CRC-32 of header and payload) holding the scan payload of io/messages.h.
 //
 // Damage and what recovery does with it:
-// - torn tail: the file ends inside a record (a write cut by a crash). That record was
-//   never acknowledged; it is dropped, the bytes counted, and opening for append
-//   truncates the file back to the last complete record.
+// - torn tail: the file ends inside the last record (a write cut by a crash), and no
+//   valid record starts anywhere after it. That record was never acknowledged; it is
+//   dropped, the bytes counted, and opening for append truncates the file back to the
+//   last complete record. When a CRC-valid record does start after it (a flipped bit in
+//   a length field makes a record look longer than the file), it is corruption instead.
 // - corrupt record: a bad magic, CRC, type or scan payload (a disk fault, an edited file).
 //   Recovery stops there: the records before it are returned, nothing after it is
 //   trusted (frame boundaries past a damaged length cannot be), and the error names the

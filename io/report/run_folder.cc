@@ -3,9 +3,12 @@
 #include "io/formats/pcd.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -45,6 +48,59 @@ std::map<std::string, TimingSummary> SummarizeTimes(const std::vector<StageTimes
     out[stage] = s;
   }
   return out;
+}
+
+RunFolderLock::RunFolderLock(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create the run folder: " + ec.message());
+  const std::string path = (fs::path(dir) / kFileName).string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw std::runtime_error(path + ": cannot open the run folder's lock: " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char holder[32] = {0};
+    const ssize_t n = ::pread(fd_, holder, sizeof(holder) - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    std::string who = n > 0 ? std::string(holder, static_cast<std::size_t>(n)) : std::string();
+    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
+    if (err == EWOULDBLOCK)
+      throw std::runtime_error(dir + ": the run folder is in use by another roomex process" +
+                               (who.empty() ? std::string() : " (pid " + who + ")") +
+                               "; give each run its own --out");
+    throw std::runtime_error(path + ": cannot lock the run folder: " + std::strerror(err));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    const ssize_t w = ::pwrite(fd_, pid.data(), pid.size(), 0);
+    (void)w;  // the pid is only for the message of a second process
+  }
+}
+
+RunFolderLock::~RunFolderLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+}
+
+std::unique_ptr<RunFolderLock> ClaimRunFolder(const std::string& dir, ExistingRunFolder existing) {
+  auto lock = std::make_unique<RunFolderLock>(dir);
+  std::error_code ec;
+  std::vector<fs::path> entries;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec))
+    if (e.path().filename() != RunFolderLock::kFileName) entries.push_back(e.path());
+  if (ec) throw std::runtime_error(dir + ": cannot list the run folder: " + ec.message());
+  if (entries.empty() || existing == ExistingRunFolder::kKeep) return lock;
+  if (existing == ExistingRunFolder::kRefuse)
+    throw std::runtime_error(dir + ": the run folder is not empty (" +
+                             std::to_string(entries.size()) +
+                             " entries, e.g. " + entries.front().filename().string() +
+                             "); use --force to overwrite it, or choose another --out");
+  for (const fs::path& p : entries) {
+    fs::remove_all(p, ec);
+    if (ec) throw std::runtime_error(p.string() + ": cannot remove: " + ec.message());
+  }
+  return lock;
 }
 
 RunFolder::RunFolder(const std::string& dir, const std::string& latest_link) : dir_(dir) {
@@ -199,6 +255,11 @@ void RunFolder::WriteReport(const RunReport& r) const {
                         {"closed_because", ToString(p.closed_because)}});
   }
   j["room_3d"] = progress;
+  json refused = json::array();
+  for (const RunReport::RefusedScan& rs : r.refused_scans)
+    refused.push_back({{"scan", rs.id}, {"reason", rs.reason}});
+  j["refused_scans"] = refused;
+  j["far_points_dropped"] = r.far_points_dropped;
   j["scans_3d"] = r.scans_3d;
   j["peak_rss_mb"] = r.peak_rss_mb;
   j["peak_rss_exploration_mb"] = r.peak_rss_exploration_mb;

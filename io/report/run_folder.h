@@ -8,6 +8,7 @@
 
 #include <fstream>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -61,7 +62,41 @@ struct RunReport {
   int oracle_positions = 0;
   std::vector<std::pair<double, double>> coverage_curve, coverage_oracle_curve;
   std::map<std::string, std::string> files;  // what was exported, name -> relative path
+  // Scans that did not enter the map, with the reason (a pose out of bounds, a failure in
+  // the pipeline); returns beyond the sensor's range dropped from the scans that did.
+  struct RefusedScan {
+    int id = 0;
+    std::string reason;
+  };
+  std::vector<RefusedScan> refused_scans;
+  long long far_points_dropped = 0;
 };
+
+// An exclusive claim on a run folder for as long as the object lives: an flock on
+// <dir>/.roomex.lock, which also holds the claiming process's id. Two roomex processes
+// never write into one run folder; the lock goes with the process (kill -9 included).
+class RunFolderLock {
+ public:
+  // Creates `dir` when missing and locks it. Throws std::runtime_error naming the folder
+  // (and the holder's pid) when another process holds it.
+  explicit RunFolderLock(const std::string& dir);
+  ~RunFolderLock();
+  RunFolderLock(const RunFolderLock&) = delete;
+  RunFolderLock& operator=(const RunFolderLock&) = delete;
+  static constexpr const char* kFileName = ".roomex.lock";
+
+ private:
+  int fd_ = -1;
+};
+
+// What to do with a run folder that already holds files (the lock file aside).
+enum class ExistingRunFolder {
+  kRefuse,     // an error naming the folder ("use --force to overwrite it")
+  kOverwrite,  // everything in it is removed first (--force)
+  kKeep,       // used as it is (serve resuming from its journal)
+};
+// Locks `dir` (creating it), then applies `existing`. Throws std::runtime_error.
+std::unique_ptr<RunFolderLock> ClaimRunFolder(const std::string& dir, ExistingRunFolder existing);
 
 class RunFolder {
  public:

@@ -234,6 +234,7 @@ TEST(ExploreTest, Global3dModeBuildsOneModelOfEverythingAndEndsDone) {
   rooms_args.oracle_cache_dir = (fs::path(::testing::TempDir()) / "oracle_cache").string();
   ExploreArgs global = rooms_args;
   global.out_dir = (fs::path(::testing::TempDir()) / "two_rooms_global3d").string();
+  fs::remove_all(global.out_dir);
   global.mode = ExploreMode::kGlobal3d;
   std::ostringstream progress;
   const ExploreOutcome g = RunSimulatedExploration(global, progress);

@@ -497,6 +497,158 @@ TEST(ServeTest, ARealVelodyneCaptureReplayedOverUdpIsProcessed) {
   EXPECT_GT(tried, 0) << "no .pcap in " << dir;
 }
 
+std::string AllErrors(const RawDriver& d) {
+  std::string all;
+  for (const std::string& e : d.errors_) all += e + "\n";
+  return all;
+}
+
+// Two servers on one --out used to journal the same ids into one file: the second is
+// refused while the first runs, and the first's journal is untouched.
+TEST(ServeDurabilityTest, ASecondServerOnTheSameRunFolderIsRefused) {
+  const ServeOptions o = Options("serve_two_servers");
+  RunningServer first(o);
+  std::ostringstream log;
+  try {
+    Server second(o, log);
+    FAIL() << "two servers on one run folder";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("in use by another roomex process"), std::string::npos)
+        << e.what();
+  }
+  RawDriver d(first.port());
+  ASSERT_TRUE(d.Send(ScanFrame(CycledScans(1)[0])));
+  EXPECT_EQ(d.Ack().status, io::AckMessage::Status::kAccepted);
+}
+
+TEST(ServeDurabilityTest, ARunFolderWithFilesButNoJournalIsRefusedUnlessForced) {
+  ServeOptions o = Options("serve_stale_folder");
+  fs::create_directories(fs::path(o.out_dir) / "scans");
+  std::ofstream(fs::path(o.out_dir) / "scans" / "scan_000009.pcd") << "an older run";
+  std::ostringstream log;
+  EXPECT_THROW(Server(o, log), std::runtime_error);
+  EXPECT_TRUE(fs::exists(fs::path(o.out_dir) / "scans" / "scan_000009.pcd"));
+  o.force = true;
+  RunningServer s(o);
+  EXPECT_FALSE(fs::exists(fs::path(o.out_dir) / "scans" / "scan_000009.pcd"));
+}
+
+// A pose at (1e6, 1e6) m used to be journaled and acknowledged, then throw bad_alloc in
+// the pipeline and on every restart. It is now refused before the journal.
+TEST(ServeDurabilityTest, AScanFarFromTheMapIsRefusedBeforeItIsJournaled) {
+  const ServeOptions o = Options("serve_far_pose");
+  const std::vector<Scan> scans = CycledScans(3);
+  {
+    RunningServer s(o);
+    RawDriver d(s.port());
+    ASSERT_TRUE(d.Send(ScanFrame(scans[0])));
+    EXPECT_EQ(d.Ack().status, io::AckMessage::Status::kAccepted);
+    ASSERT_TRUE(s.WaitFor([](const ServeStats& st) { return st.processed == 1; }));
+    for (const double x : {1e6, 1e300}) {
+      Scan far = scans[1];
+      far.T_world_sensor.translation().head<2>() = Vec2(x, x);
+      ASSERT_TRUE(d.Send(ScanFrame(far)));
+      const io::AckMessage ack = d.Ack();
+      EXPECT_EQ(ack.status, io::AckMessage::Status::kRefused);
+      EXPECT_NE(ack.reason.find("scan 1: its pose"), std::string::npos) << ack.reason;
+    }
+    ASSERT_TRUE(d.Send(ScanFrame(scans[1])));
+    EXPECT_EQ(d.Ack().status, io::AckMessage::Status::kAccepted);
+  }
+  const io::JournalRecovery rec =
+      io::RecoverJournal((fs::path(o.out_dir) / io::kJournalFileName).string());
+  EXPECT_EQ(rec.records, 2);
+}
+
+TEST(ServeHostileClientTest, ASilentConnectionIsDroppedAtTheHandshakeDeadline) {
+  ServeOptions o = Options("serve_handshake");
+  o.handshake_timeout_s = 1.0;
+  o.idle_timeout_s = 60.0;
+  RunningServer s(o);
+  RawDriver silent(s.port());
+  EXPECT_TRUE(silent.UntilClosed(30.0));
+  EXPECT_NE(AllErrors(silent).find("handshake timeout"), std::string::npos) << AllErrors(silent);
+  EXPECT_EQ(s.server().stats().handshake_timeouts, 1);
+}
+
+TEST(ServeHostileClientTest, OneByteASecondCannotHoldTheServer) {
+  ServeOptions o = Options("serve_slow_client");
+  o.rate_grace_s = 1.0;
+  o.min_rate_bytes_s = 1024.0;
+  RunningServer s(o);
+  RawDriver slow(s.port());
+  ASSERT_TRUE(slow.Send(io::EncodeFrame(io::MessageType::kHeartbeat, "")));  // handshake
+  const std::string frame = ScanFrame(CycledScans(1)[0]);
+  bool closed = false;
+  for (std::size_t i = 0; i < 30 && !closed; ++i) {
+    if (!slow.Send(frame.substr(i, 1))) break;
+    closed = slow.UntilClosed(0.25);
+  }
+  EXPECT_TRUE(closed || slow.UntilClosed(10.0));
+  EXPECT_NE(AllErrors(slow).find("too slow"), std::string::npos) << AllErrors(slow);
+  EXPECT_EQ(s.server().stats().slow_clients, 1);
+}
+
+TEST(ServeHostileClientTest, OthersAreToldTheServerIsBusyWhileADriverIsServed) {
+  RunningServer s(Options("serve_busy"));
+  RawDriver first(s.port());
+  ASSERT_TRUE(first.Send(io::EncodeFrame(io::MessageType::kHeartbeat, "")));
+  int refused = 0;
+  for (int i = 0; i < 5; ++i) {
+    io::TcpConnection other =
+        io::TcpConnection::Connect(io::Endpoint{"127.0.0.1", s.port()}, 5000);
+    io::FrameDecoder decoder;
+    std::string bytes, chunk;
+    for (int k = 0; k < 100 && bytes.find("busy") == std::string::npos; ++k) {
+      chunk.clear();
+      if (other.Read(&chunk, 100, 4096) == io::IoStatus::kClosed) break;
+      bytes += chunk;
+    }
+    refused += bytes.find("busy: this server is serving another driver") != std::string::npos;
+  }
+  EXPECT_EQ(refused, 5);
+  EXPECT_TRUE(s.WaitFor([](const ServeStats& st) { return st.busy_refusals == 5; }, 10.0));
+  // The driver being served is not disturbed.
+  ASSERT_TRUE(first.Send(ScanFrame(CycledScans(1)[0])));
+  EXPECT_EQ(first.Ack().status, io::AckMessage::Status::kAccepted);
+}
+
+TEST(ServeHostileClientTest, WithATokenOnlyADriverThatPresentsItIsServed) {
+  ServeOptions o = Options("serve_token");
+  o.token_file = TempPath("serve_token.txt");
+  std::ofstream(o.token_file) << "0123456789abcdef-secret\n";
+  RunningServer s(o);
+  {
+    RawDriver intruder(s.port());
+    ASSERT_TRUE(intruder.Send(io::EncodeFrame(io::MessageType::kBye, "")));
+    EXPECT_TRUE(intruder.UntilClosed(10.0));
+    EXPECT_NE(AllErrors(intruder).find("authentication failed"), std::string::npos);
+  }
+  {
+    RawDriver wrong(s.port());
+    ASSERT_TRUE(wrong.Send(io::EncodeFrame(io::MessageType::kHello, "x\ntoken: 0123456789abcdef-secreT")));
+    EXPECT_TRUE(wrong.UntilClosed(10.0));
+  }
+  EXPECT_TRUE(s.WaitFor([](const ServeStats& st) { return st.auth_failures == 2; }, 10.0));
+  RawDriver driver(s.port());
+  ASSERT_TRUE(driver.Send(io::EncodeFrame(io::MessageType::kHello, "test\ntoken: 0123456789abcdef-secret")));
+  ASSERT_TRUE(driver.Send(ScanFrame(CycledScans(1)[0])));
+  EXPECT_EQ(driver.Ack().status, io::AckMessage::Status::kAccepted);
+}
+
+TEST(ServeHostileClientTest, ListeningBeyondLoopbackNeedsAToken) {
+  ServeOptions o = Options("serve_remote");
+  o.listen = io::Endpoint{"0.0.0.0", 0};
+  try {
+    o.Validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--token-file"), std::string::npos) << e.what();
+  }
+  o.insecure_listen = true;
+  EXPECT_NO_THROW(o.Validate());
+}
+
 TEST(ServeTest, BadOptionsAreRefusedNamingTheField) {
   ServeOptions o = Options("serve_bad_options");
   o.max_queue = 0;

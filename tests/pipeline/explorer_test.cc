@@ -1,6 +1,7 @@
 #include "pipeline/explorer.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <limits>
 #include <map>
@@ -118,6 +119,74 @@ TEST(ScanStoreTest, AStoreWithALoaderKeepsPosesOnlyAndReadsPointsBack) {
   EXPECT_EQ(loads, 1);
   EXPECT_EQ(back.points_sensor->size(), elsewhere[1]->size());
   EXPECT_TRUE(back.T_world_sensor.isApprox(store.Meta(1).T_world_sensor));
+}
+
+long PeakRssKiB() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss;
+}
+
+// A pose far from the map (a bad pose from a driver) is refused whole: the map, the store
+// and the grid stay as they were, and memory stays bounded.
+TEST(ExplorerBoundsTest, AScanFarFromTheMapIsRefusedAndChangesNothing) {
+  const test::Walls w = test::RectangleRoom(6, 4);
+  Explorer ex{PipelineOptions{}};
+  ex.ProcessScan(ScanAt(w, {3, 2}, 0));
+  const double area = ex.exploration_polygon().AreaM2();
+  const int width = ex.grid().width();
+  for (const Vec2& far : {Vec2(1e6, 1e6), Vec2(5000, 0)}) {
+    Scan s = ScanAt(w, {3, 2}, 1);
+    s.T_world_sensor.translation().head<2>() = far;
+    EXPECT_NE(ex.CheckScan(s), "");
+    const Decision d = ex.ProcessScan(s);
+    EXPECT_TRUE(d.scan_refused);
+    EXPECT_NE(d.note.find("scan 1: its pose"), std::string::npos) << d.note;
+    EXPECT_NE(d.note.find("grid.max_cells"), std::string::npos) << d.note;
+  }
+  Scan absurd = ScanAt(w, {3, 2}, 2);
+  absurd.T_world_sensor.translation().x() = 1e300;
+  EXPECT_NE(Explorer::CheckPose(absurd).find("beyond"), std::string::npos);
+  EXPECT_TRUE(ex.ProcessScan(absurd).scan_refused);
+  absurd.T_world_sensor.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(Explorer::CheckPose(absurd).find("not finite"), std::string::npos);
+  EXPECT_DOUBLE_EQ(ex.exploration_polygon().AreaM2(), area);
+  EXPECT_EQ(ex.grid().width(), width);
+  EXPECT_EQ(ex.scans().size(), 1);
+  EXPECT_LT(PeakRssKiB(), 1024L * 1024L);
+}
+
+// One spurious return 2.8 km away used to grow the grid to 40,000 x 40,000 cells.
+TEST(ExplorerBoundsTest, AFarSpuriousReturnIsDroppedAndCounted) {
+  const test::Walls w = test::RectangleRoom(6, 4);
+  Explorer ex{PipelineOptions{}};
+  Scan s = ScanAt(w, {3, 2}, 0);
+  Cloud::Ptr with_outlier(new Cloud(*s.points_sensor));
+  with_outlier->push_back(pcl::PointXYZ(2000.0f, 2000.0f, 0.0f));
+  s.points_sensor = with_outlier;
+  const Decision d = ex.ProcessScan(s);
+  EXPECT_FALSE(d.scan_refused);
+  EXPECT_EQ(d.far_points_dropped, 1);
+  EXPECT_NE(d.note.find("dropped 1 returns beyond the sensor's range"), std::string::npos) << d.note;
+  EXPECT_LT(ex.grid().width() * ex.grid().resolution_m(), 80.0);
+  EXPECT_LT(PeakRssKiB(), 1024L * 1024L);
+}
+
+// An empty first scan is no reason to end the exploration (it used to answer "done").
+TEST(ExplorerBoundsTest, AnEmptyFirstScanAsksForAnotherScan) {
+  Explorer ex{PipelineOptions{}};
+  Scan empty;
+  empty.id = 0;
+  empty.points_sensor.reset(new Cloud);
+  empty.T_world_sensor.translation() = Eigen::Vector3d(1, 2, 1);
+  const Decision d = ex.ProcessScan(empty);
+  EXPECT_EQ(d.kind, Decision::Kind::kGoal);
+  EXPECT_NE(d.note.find("nothing explored yet"), std::string::npos) << d.note;
+  EXPECT_NEAR(d.goal.x_m, 1.0, 1e-9);
+  // The next, real scan explores as usual.
+  const test::Walls w = test::RectangleRoom(6, 4);
+  ex.ProcessScan(ScanAt(w, {3, 2}, 1));
+  EXPECT_GT(ex.exploration_polygon().AreaM2(), 10.0);
 }
 
 TEST(ExplorerTest, RejectsInconsistentOptions) {

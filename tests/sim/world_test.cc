@@ -3,6 +3,7 @@
 #include "sim/world.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include "tests/sim/png_encoder.h"
 
@@ -807,6 +808,84 @@ TEST(WorldTest, BadObjIsAnErrorNamingTheFileAndTheLine) {
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "out of range");
   WriteFile(path, "v 0 0 0\nv 1 0 0\n");
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "no triangles");
+}
+
+// Bounded by design: a world over its budget is an error naming the file and what is
+// wrong, found before anything is sized by it.
+std::string BoxWorldYaml(const std::string& extra_wall, const std::string& furniture = "") {
+  return "start: [2, 2, 0]\nwalls:\n  - points: [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
+         "    closed: true\n" + extra_wall + (furniture.empty() ? "" : "furniture:\n" + furniture);
+}
+
+TEST(WorldBudgetTest, FarCoordinatesHugeThicknessAndHugeFurnitureAreRefused) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"far_point", BoxWorldYaml("  - points: [[0, 0], [1000000, 0]]\n")},
+      {"farther_point", BoxWorldYaml("  - points: [[0, 0], [1e30, 0]]\n")},
+      {"thick_wall", BoxWorldYaml("  - points: [[0, 0], [1, 0]]\n    thickness_m: 1000000\n")},
+      {"huge_furniture", BoxWorldYaml("", "  - {type: box, center: [2, 2], size: [1e9, 1, 1]}\n")},
+  };
+  for (const auto& [name, yaml] : cases) {
+    const std::string path = TempPath("budget_" + name + ".yaml");
+    WriteFile(path, yaml);
+    const std::string error = ErrorOf([&] { World::LoadAny(path); });
+    EXPECT_CONTAINS(error, path);
+    EXPECT_TRUE(error.find("beyond the world extent") != std::string::npos ||
+                error.find("must be") != std::string::npos)
+        << name << ": " << error;
+  }
+}
+
+TEST(WorldBudgetTest, AMeshWithOneFarVertexIsRefused) {
+  TriangleMesh mesh;
+  mesh.AddBox({2, 2, 1}, {4, 4, 2}, 0.0);
+  mesh.vertices.push_back({1e6, 0, 0});
+  mesh.triangles.push_back({0, 1, static_cast<std::uint32_t>(mesh.vertices.size() - 1)});
+  const std::string path = TempPath("budget_far_vertex.stl");
+  WriteFile(path, EncodeBinaryStl(mesh, "far vertex"));
+  EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(path); }), "beyond the world extent");
+}
+
+// A PNG of `w` x `h` pixels whose IHDR is right but whose image data is a stub: the size
+// alone must be refused before OpenCV decodes (and allocates) anything.
+std::string PngHeaderOnly(std::uint32_t w, std::uint32_t h) {
+  std::string png = EncodePng(2, 2, {255, 255, 255, 255});
+  for (int i = 0; i < 4; ++i) {
+    png[16 + i] = static_cast<char>((w >> (24 - 8 * i)) & 0xFF);
+    png[20 + i] = static_cast<char>((h >> (24 - 8 * i)) & 0xFF);
+  }
+  return png;
+}
+
+TEST(WorldBudgetTest, AHugeDeclaredFloorPlanIsRefusedBeforeDecoding) {
+  const std::string path = TempPath("budget_32000.png");
+  WriteFile(path, PngHeaderOnly(32000, 32000));
+  const std::string error = ErrorOf([&] { World::LoadAny(path); });
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, "32000 x 32000 pixels");
+}
+
+TEST(WorldBudgetTest, ABmpNamedPngAndATinyPlanAreRefused) {
+  const std::string bmp = TempPath("budget_bmp.png");
+  WriteFile(bmp, std::string("BM") + std::string(60, '\0'));
+  EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(bmp); }), "not a PNG file");
+  const std::string tiny = TempPath("budget_1x1.png");
+  WriteFile(tiny, EncodePng(1, 1, {255}));
+  EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(tiny); }), "nothing to explore");
+}
+
+TEST(WorldBudgetTest, ACheckerboardFloorPlanStopsAtTheTriangleBudget) {
+  const int n = 1200;  // 1.44 M pixels, half of them single-pixel walls: 8.6 M triangles
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(n) * n);
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) px[static_cast<std::size_t>(y) * n + x] = ((x + y) % 2) ? 255 : 0;
+  const std::string path = TempPath("budget_checkerboard.png");
+  WriteFile(path, EncodePng(n, n, px));
+  const std::string error = ErrorOf([&] { World::LoadAny(path); });
+  EXPECT_CONTAINS(error, path);
+  EXPECT_CONTAINS(error, "triangles");
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  EXPECT_LT(ru.ru_maxrss, 1024L * 1024L) << "peak RSS in KiB";
 }
 
 }  // namespace

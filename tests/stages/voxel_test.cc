@@ -145,6 +145,27 @@ TEST(BodyCheckTest, RejectsCandidatesInFurnitureAndInUnseenSpace) {
   EXPECT_FALSE(box_body.Free({2.9, 2.5}, M_PI / 2));
 }
 
+// voxel.voxel_size_m: 0.01 was accepted, then took 5 GB: a cuboid over the voxel budget
+// is refused before anything is allocated, and Grow changes nothing when it would be.
+TEST(VoxelModelTest, ACuboidOverTheVoxelBudgetIsRefusedBeforeAllocating) {
+  VoxelOptions fine;
+  fine.voxel_size_m = 0.01;
+  const Eigen::AlignedBox3d room(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(20, 15, 2.8));
+  try {
+    VoxelModel m(fine, room);
+    FAIL() << "a " << VoxelModel::VoxelsToSpan(room, 0.01) << "-voxel model was built";
+  } catch (const std::length_error& e) {
+    EXPECT_NE(std::string(e.what()).find("voxel.max_voxels"), std::string::npos) << e.what();
+  }
+  VoxelModel m(VoxelOptions{}, Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0),
+                                                   Eigen::Vector3d(4, 4, 2.8)));
+  const Eigen::Vector3i dims = m.dims();
+  EXPECT_THROW(m.Grow(Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0),
+                                          Eigen::Vector3d(5000, 5000, 2.8))),
+               std::length_error);
+  EXPECT_EQ(m.dims(), dims);
+}
+
 TEST(VoxelOptionsTest, RejectsBadValuesNamingTheField) {
   VoxelOptions o;
   o.voxel_size_m = 0.0;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -370,6 +372,83 @@ TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
   all.VisitSections(sl);
   EXPECT_LE(sizeof(PipelineOptions) - sl.covered, 64u)
       << "PipelineOptions holds a member that is not a visited section";
+}
+
+}  // namespace
+}  // namespace roomex::io
+
+namespace roomex::io {
+namespace {
+
+// Bounded by design: values that used to be accepted and then take minutes and
+// gigabytes are refused when the config is read, naming the field.
+TEST(ConfigBoundsTest, ValuesThatWouldTakeTheMachineDownAreRefusedNamingTheField) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"grid:\n  margin_m: 1000\n", "grid.margin_m"},
+      {"grid:\n  resolution_m: 0.005\n", "grid.resolution_m"},
+      {"sensor:\n  azimuth_step_deg: 0.0001\n", "sensor.azimuth_step_deg"},
+      {"sensor:\n  azimuth_step_deg: 0.000000001\n", "sensor.azimuth_step_deg"},
+      {"sensor:\n  elevation_step_deg: 0.000000001\n", "sensor.azimuth_step_deg"},
+      {"vectorize:\n  hough_theta_deg: 0.0001\n", "vectorize.hough_theta_deg"},
+      {"nbv2d:\n  search_step_m: 0.000000001\n  search_max_m: 1000000\n", "nbv2d."},
+      {"nbv2d:\n  fallback_radius_m: 1000000\n", "nbv2d.fallback_radius_m"},
+      {"voxel:\n  max_voxels: 1e12\n", "voxel.max_voxels"},
+  };
+  for (const auto& [yaml, field] : cases) {
+    const std::string error = ParseError(yaml);
+    EXPECT_NE(error.find(field), std::string::npos) << yaml << " -> " << error;
+  }
+}
+
+TEST(ConfigBoundsTest, TwoMillionBeamElevationsAreRefusedWithoutQuotingThem) {
+  std::string yaml = "sensor:\n  beam_elevations_deg: [";
+  for (int i = 0; i < 200000; ++i) yaml += (i ? ",0" : "0");
+  yaml += "]\n";
+  const std::string error = ParseError(yaml);
+  EXPECT_NE(error.find("sensor.beam_elevations_deg"), std::string::npos) << error.substr(0, 300);
+  EXPECT_LT(error.size(), 400u);
+}
+
+TEST(ConfigBoundsTest, OnlyRegularFilesOfSaneSizeAreRead) {
+  EXPECT_THROW(LoadPipelineConfig("/dev/zero"), ConfigError);
+  try {
+    LoadPipelineConfig("/dev/zero");
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+  }
+  const fs::path dir = MakeTempDir("fifo");
+  const fs::path fifo = dir / "config.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  try {
+    LoadPipelineConfig(fifo.string());  // must not block
+    FAIL() << "a FIFO was read as a config";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+  }
+  WriteFile(dir / "big.yaml", "# " + std::string(2 << 20, 'x') + "\n");
+  try {
+    LoadPipelineConfig((dir / "big.yaml").string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than a config's"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigBoundsTest, ASensorFileThatIsNotYamlIsQuotedOnlyInPart) {
+  const fs::path dir = MakeTempDir("not_yaml_sensor");
+  std::string passwd;
+  for (int i = 0; i < 30; ++i)
+    passwd += "user" + std::to_string(i) + ":x:100" + std::to_string(i) + ":100:User:/home/u:/bin/sh\n";
+  WriteFile(dir / "passwd", passwd);
+  WriteFile(dir / "c.yaml", "sensor: " + (dir / "passwd").string() + "\n");
+  try {
+    LoadPipelineConfig((dir / "c.yaml").string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find("user29"), std::string::npos) << what;
+    EXPECT_LT(what.size(), 400u) << what;
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "io/formats/sequence.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -192,6 +193,26 @@ TEST(SequenceTest, PoseSourceFlagAndOptions) {
   EXPECT_NO_THROW(o.Validate());
   o.world_z_offset_m = std::nan("");
   EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+// A FIFO would block the reader, a link to /dev/zero never end, a link loop fail: such
+// entries of a scan folder are listed as not files, never opened.
+TEST(SequenceTest, FifosDeviceLinksAndLinkLoopsAreListedNotOpened) {
+  const fs::path dir = FreshDir("not_files");
+  WritePcd((dir / "scan0.pcd").string(), RandomCloud(50, 1), PoseAt(0, 0, 0), PcdDataFormat::kBinary);
+  WritePcd((dir / "scan3.pcd").string(), RandomCloud(50, 2), PoseAt(1, 0, 0), PcdDataFormat::kBinary);
+  ASSERT_EQ(::mkfifo((dir / "scan1.pcd").c_str(), 0644), 0);
+  fs::create_symlink("/dev/zero", dir / "scan2.pcd");
+  fs::create_symlink(dir / "scan4.pcd", dir / "scan5.pcd");
+  fs::create_symlink(dir / "scan5.pcd", dir / "scan4.pcd");
+  SequenceReader seq(dir.string());
+  ASSERT_EQ(seq.size(), 2u);
+  ASSERT_EQ(seq.not_files().size(), 4u);
+  std::string all;
+  for (const auto& n : seq.not_files()) all += n.reason + "\n";
+  ExpectContains(all, (dir / "scan1.pcd").string() + ": a FIFO");
+  ExpectContains(all, (dir / "scan2.pcd").string() + ": not a regular file");
+  ExpectContains(all, (dir / "scan4.pcd").string() + ": cannot be read");
 }
 
 }  // namespace

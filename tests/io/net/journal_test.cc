@@ -201,6 +201,92 @@ TEST(JournalTest, DamagedLengthFieldIsCorruptNotATornTail) {
   EXPECT_NE(rec.message.find("too_large"), std::string::npos) << rec.message;
 }
 
+// Ten records; the journal's bytes and where each record starts.
+struct TenRecords {
+  std::string path;
+  std::vector<Scan> scans;
+  std::vector<uint64_t> starts;
+  uint64_t size = 0;
+};
+TenRecords WriteTenRecords(const std::string& dir_name) {
+  TenRecords t;
+  t.path = (FreshDir(dir_name) / kJournalFileName).string();
+  Journal j(t.path);
+  uint64_t at = kJournalHeaderBytes;
+  for (int i = 0; i < 10; ++i) {
+    t.scans.push_back(MakeTestScan(i, 200 + 10 * i));
+    j.Append(t.scans.back());
+    t.starts.push_back(at);
+    at += RecordBytes(t.scans.back());
+  }
+  t.size = at;
+  return t;
+}
+void Overwrite(const std::string& path, uint64_t offset, const std::string& bytes) {
+  std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+  f.seekp(static_cast<std::streamoff>(offset));
+  f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+// A corrupt journal: recovery names record `k`, opening for append is refused, and the
+// file is left byte for byte as it was.
+void ExpectRefusedUntouched(const TenRecords& t, int k, const std::string& why) {
+  const std::string before = [&] {
+    std::ifstream in(t.path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  const JournalRecovery rec = RecoverJournal(t.path);
+  EXPECT_EQ(rec.status, JournalRecovery::Status::kCorrupt) << rec.message;
+  EXPECT_EQ(rec.corrupt_record, k) << rec.message;
+  EXPECT_EQ(rec.corrupt_offset, t.starts[k]);
+  EXPECT_NE(rec.message.find(why), std::string::npos) << rec.message;
+  EXPECT_THROW(Journal{t.path}, JournalError);
+  std::ifstream in(t.path, std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), before)
+      << "a corrupt journal was changed";
+}
+
+// One flipped bit in a length field used to read as a torn tail: the file was cut back to
+// the damaged record and every acknowledged scan after it was lost.
+TEST(JournalTest, AFlippedLengthBitWithRecordsAfterItIsCorruptionAndNothingIsCut) {
+  const TenRecords t = WriteTenRecords("journal_flipped_length");
+  const uint64_t length_at = t.starts[1] + 8;
+  std::ifstream in(t.path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(length_at + 2));
+  const char byte = static_cast<char>(in.get());
+  in.close();
+  // Bit 20 of the length: the record now claims ~1 MB more than the whole file holds.
+  Overwrite(t.path, length_at + 2, std::string(1, static_cast<char>(byte ^ 0x10)));
+  ExpectRefusedUntouched(t, 1, "a valid record follows at byte offset " +
+                                   std::to_string(t.starts[2]));
+}
+
+TEST(JournalTest, AFlippedTypeByteIsCorruption) {
+  const TenRecords t = WriteTenRecords("journal_flipped_type");
+  Overwrite(t.path, t.starts[4] + 5, std::string(1, static_cast<char>(static_cast<uint8_t>(MessageType::kScan) ^ 0x01)));
+  ExpectRefusedUntouched(t, 4, "corrupt");
+}
+
+TEST(JournalTest, ATruncatedRecordInTheMiddleIsCorruption) {
+  TenRecords t = WriteTenRecords("journal_truncated_middle");
+  // Record 3 loses its last 100 bytes; records 4..9 follow it directly.
+  std::ifstream in(t.path, std::ios::binary);
+  std::string bytes(std::istreambuf_iterator<char>(in), {});
+  in.close();
+  bytes.erase(t.starts[4] - 100, 100);
+  { std::ofstream(t.path, std::ios::binary | std::ios::trunc) << bytes; }
+  ExpectRefusedUntouched(t, 3, "corrupt");
+}
+
+TEST(JournalTest, OnlyTheLastIncompleteRecordIsATornTail) {
+  const TenRecords t = WriteTenRecords("journal_only_last_torn");
+  fs::resize_file(t.path, t.size - 50);
+  const JournalRecovery rec = RecoverJournal(t.path);
+  EXPECT_EQ(rec.status, JournalRecovery::Status::kTornTail) << rec.message;
+  EXPECT_EQ(rec.records, 9);
+  { Journal j(t.path); }
+  EXPECT_EQ(fs::file_size(t.path), t.starts[9]);
+}
+
 TEST(JournalTest, AFileThatIsNotAJournalIsRefused) {
   const std::string path = (FreshDir("journal_not") / kJournalFileName).string();
   { std::ofstream(path) << "# .PCD v0.7 - Point Cloud Data file format\n"; }

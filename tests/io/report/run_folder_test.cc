@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -151,6 +153,58 @@ TEST(SvgTest, FigureIsAnSvgWithTheJumpEdgesInRed) {
   EXPECT_EQ(s.rfind("<svg", 0), 0u);
   EXPECT_NE(s.find("#e01010"), std::string::npos);
   EXPECT_NE(s.find("</svg>"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace roomex::io
+
+namespace roomex::io {
+namespace {
+
+std::filesystem::path FreshClaimDir(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / "roomex_claim_test" / name;
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+// Two writers of one run folder used to journal the same ids and delete each other's
+// files: the second claim is refused while the first holds it, and allowed after.
+TEST(RunFolderLockTest, ASecondClaimOfTheSameFolderIsRefusedWhileTheFirstHoldsIt) {
+  const std::string dir = FreshClaimDir("twice").string();
+  {
+    RunFolderLock first(dir);
+    try {
+      RunFolderLock second(dir);
+      FAIL() << "two locks on one run folder";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(dir + ": the run folder is in use by another roomex process"),
+                std::string::npos) << what;
+      EXPECT_NE(what.find("pid " + std::to_string(::getpid())), std::string::npos) << what;
+    }
+  }
+  RunFolderLock again(dir);  // released with the first
+}
+
+TEST(RunFolderLockTest, ANonEmptyFolderIsRefusedUnlessForcedThenCleared) {
+  const std::filesystem::path dir = FreshClaimDir("non_empty");
+  std::filesystem::create_directories(dir / "scans");
+  std::ofstream(dir / "scans" / "scan_000007.pcd") << "stale";
+  std::ofstream(dir / "report.json") << "{}";
+  try {
+    ClaimRunFolder(dir.string(), ExistingRunFolder::kRefuse);
+    FAIL() << "a run folder with an older run was reused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("use --force"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "report.json")) << "refusing changes nothing";
+  { auto kept = ClaimRunFolder(dir.string(), ExistingRunFolder::kKeep); }
+  EXPECT_TRUE(std::filesystem::exists(dir / "report.json"));
+  auto lock = ClaimRunFolder(dir.string(), ExistingRunFolder::kOverwrite);
+  EXPECT_FALSE(std::filesystem::exists(dir / "scans"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "report.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / RunFolderLock::kFileName));
 }
 
 }  // namespace

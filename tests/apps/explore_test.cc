@@ -36,6 +36,35 @@ ExploreArgs Args(const std::string& world, const std::string& out) {
   return a;
 }
 
+// A world the robot cannot explore used to end "done, 0% explored" with exit 0.
+TEST(ExploreBoundsTest, AWorldTheRobotCannotExploreIsAnErrorSayingWhy) {
+  const std::pair<std::string, std::string> worlds[] = {
+      {"outside", "start: [10, 2, 0]\nwalls:\n  - points: [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
+                  "    closed: true\n"},
+      {"far_outside", "start: [2000, 2, 0]\nwalls:\n  - points: [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
+                      "    closed: true\n"},
+      {"low_walls", "start: [2, 2, 0]\nwalls:\n  - points: [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
+                    "    closed: true\n    height_m: 0.5\nceiling: false\n"},
+  };
+  for (const auto& [name, yaml] : worlds) {
+    const std::string path = (fs::path(::testing::TempDir()) / ("unexplorable_" + name + ".yaml")).string();
+    std::ofstream(path) << yaml;
+    ExploreArgs a = Args("two_rooms.yaml", "explore_unexplorable_" + name);
+    a.world_path = path;
+    a.oracle = false;
+    std::ostringstream progress;
+    try {
+      RunSimulatedExploration(a, progress);
+      ADD_FAILURE() << name << ": explored";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("no free space") != std::string::npos ||
+                  what.find("nothing to explore") != std::string::npos)
+          << name << ": " << what;
+    }
+  }
+}
+
 TEST(ExploreTest, SmallWorldEndsDoneWithTheReachableAreaExplored) {
   const ExploreArgs a = Args("two_rooms.yaml", "explore_two_rooms");
   std::ostringstream progress;

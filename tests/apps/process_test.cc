@@ -1,6 +1,7 @@
 #include "apps/process.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <filesystem>
@@ -356,6 +357,58 @@ TEST(ProcessTest, EveryModeRunsARecordedSequence) {
 
 // (3) A corrupt PCD in the middle: named on stderr and in the report, skipped; every
 // other scan is processed and kept, and the exit code says the input was bad.
+// Bounded by design: a KITTI pose a million metres away and one spurious return 2.8 km
+// out (which used to grow process to 23.7 GB) are refused and dropped, counted and named.
+TEST(ProcessBoundsTest, AFarPoseIsRefusedAndAFarReturnDroppedWithBoundedMemory) {
+  const Recording& rec = TwoRoomScans();
+  const fs::path dir = Fresh("far_in");
+  std::vector<Eigen::Isometry3d> poses = PosesOf(rec.scans);
+  for (const Scan& s : rec.scans) {
+    Cloud c = *s.points_sensor;
+    if (s.id == 0) c.push_back(pcl::PointXYZ(2000.0f, 2000.0f, 0.0f));
+    io::WritePcd((dir / ("s" + std::to_string(s.id) + ".pcd")).string(), c,
+                 Eigen::Isometry3d::Identity(), io::PcdDataFormat::kBinary);
+  }
+  poses[1].translation().head<2>() = Vec2(1e6, 1e6);
+  io::WriteKittiPoses((dir / "poses.txt").string(), poses);
+  ProcessArgs a = ProcessOf(dir, Fresh("far_out"));
+  std::ostringstream progress, errors;
+  const ProcessOutcome o = ProcessSequence(a, progress, errors);
+  ASSERT_EQ(o.report.refused_scans.size(), 1u);
+  EXPECT_EQ(o.report.refused_scans[0].id, 1);
+  ExpectContains(o.report.refused_scans[0].reason, "grid.max_cells");
+  EXPECT_EQ(o.report.far_points_dropped, 1);
+  EXPECT_FALSE(fs::exists(fs::path(a.out_dir) / "scans" / "scan_000001.pcd"))
+      << "a refused scan is not written into the run folder";
+  const json report = ReadJson(fs::path(a.out_dir) / "report.json");
+  EXPECT_EQ(report["refused_scans"].size(), 1u);
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  EXPECT_LT(ru.ru_maxrss, 1024L * 1024L) << "peak RSS in KiB";
+}
+
+TEST(ProcessBoundsTest, ANonEmptyOutIsRefusedUnlessForced) {
+  const Recording& rec = TwoRoomScans();
+  const fs::path dir = Fresh("reuse_in");
+  for (const Scan& s : rec.scans)
+    io::WritePcd((dir / ("s" + std::to_string(s.id) + ".pcd")).string(), *s.points_sensor,
+                 Eigen::Isometry3d::Identity(), io::PcdDataFormat::kBinary);
+  io::WriteKittiPoses((dir / "poses.txt").string(), PosesOf(rec.scans));
+  const fs::path out = Fresh("reuse_out");
+  fs::create_directories(out / "scans");
+  std::ofstream(out / "scans" / "scan_000099.pcd") << "stale scan of an older, longer run";
+  ProcessArgs a = ProcessOf(dir, out);
+  fs::create_directories(out / "scans");
+  std::ofstream(out / "scans" / "scan_000099.pcd") << "stale scan of an older, longer run";
+  std::ostringstream progress, errors;
+  EXPECT_THROW(ProcessSequence(a, progress, errors), std::runtime_error);
+  EXPECT_TRUE(fs::exists(out / "scans" / "scan_000099.pcd"));
+  a.force = true;
+  ProcessSequence(a, progress, errors);
+  EXPECT_FALSE(fs::exists(out / "scans" / "scan_000099.pcd"));
+  EXPECT_TRUE(fs::exists(out / "report.json"));
+}
+
 TEST(ProcessTest, CorruptScanInTheMiddleIsNamedSkippedAndTheRestKept) {
   const Recording& rec = TwoRoomScans();
   const fs::path dir = Fresh("corrupt_in");

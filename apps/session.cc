@@ -89,7 +89,19 @@ Decision Session::Process(const Scan& scan, const Pose2& robot) {
     d.scan_refused = true;
     return d;
   }
-  if (session_.write_scans) folder_->WriteScan(scan);
+  if (session_.write_scans) {
+    try {
+      folder_->WriteScan(scan);
+    } catch (const std::runtime_error& e) {
+      // A full disk: the scan cannot be kept (its points would be read back from there),
+      // so it is not used, and the report says which scan was lost and why.
+      const std::string why = "scan " + std::to_string(scan.id) + ": not written: " + e.what();
+      report_.refused_scans.push_back({scan.id, why});
+      Decision d = explorer_->Replan(scan.id, why + "; scan not used; ");
+      d.scan_refused = true;
+      return d;
+    }
+  }
   scan_positions_.push_back(robot.xy());
   Decision d;
   try {
@@ -128,6 +140,17 @@ Decision Session::GoalUnreachable(const Decision& failed, const Pose2& robot,
 
 void Session::Settle(const Decision& d, const Pose2& robot, const std::string& outcome,
                      const std::vector<Vec2>& path) {
+  try {
+    SettleAndDraw(d, robot, outcome, path);
+  } catch (const std::runtime_error& e) {
+    // A decision line or a figure that cannot be written (a full disk) does not stop the
+    // session; the report lists what was lost.
+    report_.write_errors.push_back(e.what());
+  }
+}
+
+void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::string& outcome,
+                            const std::vector<Vec2>& path) {
   folder_->AppendDecision(d, robot, outcome);
   report_.scans_3d += d.kind == Decision::Kind::kGoal && d.planner == Decision::Planner::k3d;
   report_.explored_area_m2 = d.explored_area_m2;

@@ -61,6 +61,8 @@ class Session {
   const PipelineOptions& options() const { return explorer_->options(); }
 
  private:
+  void SettleAndDraw(const Decision& d, const Pose2& robot, const std::string& outcome,
+                     const std::vector<Vec2>& path);
   SessionOptions session_;
   std::unique_ptr<io::RunFolderLock> lock_;  // held for the whole session
   std::unique_ptr<io::RunFolder> folder_;

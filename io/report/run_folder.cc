@@ -141,6 +141,11 @@ void RunFolder::WriteScan(const Scan& scan) {
            PcdDataFormat::kBinary);
   poses_ << KittiPoseLine(scan.T_world_sensor) << "\n";
   poses_.flush();
+  if (!poses_) {
+    poses_.clear();
+    throw std::runtime_error((fs::path(dir_) / "scans" / "poses.txt").string() +
+                             ": write failed: " + std::strerror(errno));
+  }
 }
 
 void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std::string& outcome) {
@@ -204,6 +209,11 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
   if (!d.note.empty()) j["note"] = d.note;
   decisions_ << j.dump() << "\n";
   decisions_.flush();
+  if (!decisions_) {
+    decisions_.clear();
+    throw std::runtime_error((fs::path(dir_) / "decisions.jsonl").string() +
+                             ": write failed: " + std::strerror(errno));
+  }
 }
 
 void RunFolder::WriteReport(const RunReport& r) const {
@@ -260,6 +270,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
     refused.push_back({{"scan", rs.id}, {"reason", rs.reason}});
   j["refused_scans"] = refused;
   j["far_points_dropped"] = r.far_points_dropped;
+  j["write_errors"] = r.write_errors;
   j["scans_3d"] = r.scans_3d;
   j["peak_rss_mb"] = r.peak_rss_mb;
   j["peak_rss_exploration_mb"] = r.peak_rss_exploration_mb;

@@ -70,6 +70,7 @@ struct RunReport {
   };
   std::vector<RefusedScan> refused_scans;
   long long far_points_dropped = 0;
+  std::vector<std::string> write_errors;  // files that could not be written (disk full), why
 };
 
 // An exclusive claim on a run folder for as long as the object lives: an flock on

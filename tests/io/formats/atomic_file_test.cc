@@ -1,6 +1,10 @@
 #include "io/formats/atomic_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/mount.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <filesystem>
 #include <fstream>
@@ -59,6 +63,35 @@ TEST(AtomicFileTest, AStreamWriterThatThrowsLeavesNeitherFileNorTemporary) {
   EXPECT_TRUE(fs::is_empty(dir));
   WriteFileAtomicStream(file.string(), [](std::ostream& s) { s << "whole"; });
   EXPECT_EQ(Slurp(file), "whole");
+}
+
+// A full disk (a 256 KiB tmpfs, when this process may mount one): the error names the
+// file and ENOSPC, and neither the file nor a temporary is left behind.
+TEST(AtomicFileTest, ADiskFullErrorNamesTheFileAndLeavesNothingBehind) {
+  const fs::path dir = FreshDir("full_disk");
+  if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=256k") != 0)
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root): " << std::strerror(errno);
+  const std::string path = (dir / "model.ply").string();
+  try {
+    WriteFileAtomic(path, std::string(1 << 20, 'x'));
+    ADD_FAILURE() << "1 MiB fitted into 256 KiB";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(path + ": write failed: ", 0), 0u) << what;
+    EXPECT_NE(what.find("No space left on device"), std::string::npos) << what;
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+  try {
+    WriteFileAtomicStream(path, [](std::ostream& s) {
+      const std::string chunk(64 << 10, 'y');
+      for (int i = 0; i < 16; ++i) s << chunk;
+    });
+    ADD_FAILURE() << "1 MiB streamed into 256 KiB";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": write failed", 0), 0u) << e.what();
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+  ::umount(dir.c_str());
 }
 
 TEST(AtomicFileTest, TemporaryNamesAreUniquePerCall) {

@@ -194,6 +194,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
                       ("roomex_bench_rooms_" + std::to_string(::getpid()) + "_" + job.Key())
                 : runs_dir / job.Key())
           .string();
+  ea.force = true;  // the benchmark's own run folders: an earlier run's is replaced
   std::error_code ec;
   if (temp_run) fs::remove_all(ea.out_dir, ec);
   ExploreOutcome outcome;

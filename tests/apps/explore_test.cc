@@ -10,6 +10,7 @@
 #include "io/config/config.h"
 #include "sim/world.h"
 #include "stages/rooms.h"
+#include "tests/sim/png_encoder.h"
 
 namespace roomex::app {
 namespace {
@@ -46,10 +47,14 @@ TEST(ExploreBoundsTest, AWorldTheRobotCannotExploreIsAnErrorSayingWhy) {
       {"low_walls", "start: [2, 2, 0]\nwalls:\n  - points: [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
                     "    closed: true\n    height_m: 0.5\nceiling: false\n"},
   };
-  for (const auto& [name, yaml] : worlds) {
-    const std::string path = (fs::path(::testing::TempDir()) / ("unexplorable_" + name + ".yaml")).string();
-    std::ofstream(path) << yaml;
-    ExploreArgs a = Args("two_rooms.yaml", "explore_unexplorable_" + name);
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const auto& [name, yaml] : worlds) files.emplace_back(name + ".yaml", yaml);
+  // A floor plan with no walls at all.
+  files.emplace_back("all_white.png", test::EncodePng(40, 40, std::vector<std::uint8_t>(1600, 255)));
+  for (const auto& [name, bytes] : files) {
+    const std::string path = (fs::path(::testing::TempDir()) / ("unexplorable_" + name)).string();
+    std::ofstream(path, std::ios::binary) << bytes;
+    ExploreArgs a = Args("two_rooms.yaml", "explore_unexplorable_" + name.substr(0, name.find('.')));
     a.world_path = path;
     a.oracle = false;
     std::ostringstream progress;

@@ -70,10 +70,11 @@ Explorer::Explorer(const PipelineOptions& options, ScanStore scans)
       vectorize_(options.vectorize),
       nbv2d_(options.nbv2d, options.sensor.max_range_m),
       room_detector_(options.rooms),
+      grid_room_detector_(options.grid_rooms, options.rooms),
       nbv3d_(options.nbv3d, options.sensor, options.body),
       room_entry_(options.room_entry),
       dense_(options.dense),
-      stages_{options_, vectorize_, room_detector_, nbv3d_, room_entry_},
+      stages_{options_, vectorize_, room_detector_, grid_room_detector_, nbv3d_, room_entry_},
       mode_(MakeModePolicy(options.explore.mode)),
       s_(options, std::move(scans)) {
   options_.Validate();
@@ -128,7 +129,8 @@ std::string Explorer::CheckScan(const Scan& scan) const {
   return CheckScanNear(scan, options_, MapBox());
 }
 
-// The per-scan recipe.
+// The per-scan recipe: slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense
+// -> decide.
 Decision Explorer::ProcessScan(const Scan& input) {
   StageTimes times;
   StageTimer timer(&times);
@@ -166,11 +168,11 @@ Decision Explorer::ProcessScan(const Scan& input) {
   UpdatePolygon(scan, slice, segments, &note);
   timer.Lap("polygon");
 
-  std::vector<Room> found;
-  if (mode_->DetectRooms(stages_, slice, scan.id, &s_, &found)) timer.Lap("rooms");
-
   UpdateGrid(slice);
   timer.Lap("grid");
+
+  std::vector<Room> found;
+  if (mode_->DetectRooms(stages_, slice, scan.id, &s_, &found)) timer.Lap("rooms");
 
   if (mode_->IntegrateVoxels(stages_, scan, &s_)) timer.Lap("voxel");
   note += mode_->TakeNote();
@@ -179,7 +181,7 @@ Decision Explorer::ProcessScan(const Scan& input) {
   timer.Lap("dense");
 
   Decision d = Decide(scan.id, std::move(times), note);
-  d.new_rooms = std::move(found);
+  d.new_rooms.insert(d.new_rooms.begin(), found.begin(), found.end());
   d.far_points_dropped = dropped_far;
   return d;
 }

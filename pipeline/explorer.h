@@ -1,6 +1,6 @@
 // The executive: one scan in, one decision out. The per-scan recipe reads top to
 // bottom in Explorer::ProcessScan:
-//   slice -> vectorize -> polygon -> rooms -> grid -> voxel -> dense -> decide
+//   slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense -> decide
 // The mode (2d / rooms / global3d) is a policy object (pipeline/modes.h) that owns the
 // rooms, voxel and 3D decision steps; the state they share is pipeline/explorer_state.h.
 #pragma once
@@ -109,6 +109,7 @@ class Explorer {
   Vectorize vectorize_;
   Nbv2d nbv2d_;
   RoomDetector room_detector_;
+  GridRoomDetector grid_room_detector_;
   Nbv3d nbv3d_;
   RoomEntry room_entry_;
   DenseModel dense_;

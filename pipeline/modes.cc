@@ -54,6 +54,9 @@ class RoomsMode : public ModePolicy {
       s->progress.emplace_back();
       found->push_back(room);
     }
+    // Where Algorithm 1 cannot close a room: closed regions of the explored grid.
+    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/true))
+      Add(std::move(r), scan_id, s, found);
     return true;
   }
 
@@ -101,9 +104,12 @@ class RoomsMode : public ModePolicy {
     return false;  // the 2D planner leaves the room
   }
 
-  // No frontier left: go into a detected room the robot has not entered yet.
+  // No frontier left: the final pass gives every explored region not yet in a room its
+  // room; then go into a detected room the robot has not entered yet.
   bool DecideWithoutFrontier(const ModeStages& st, const DistanceField& distances,
                              ExplorerState* s, Decision* d) const override {
+    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
+      Add(std::move(r), d->scan_id, s, &d->new_rooms);
     if (!st.options.explore.rooms_in_3d) return false;
     for (std::size_t r = 0; r < s->rooms.size(); ++r) {
       if (s->progress[r].status != RoomProgress::Status::kPending) continue;
@@ -125,6 +131,13 @@ class RoomsMode : public ModePolicy {
   }
 
  private:
+  static void Add(Room room, int scan_id, ExplorerState* s, std::vector<Room>* found) {
+    room.id = static_cast<int>(s->rooms.size());
+    room.detected_at_scan = scan_id;
+    s->rooms.push_back(room);
+    s->progress.emplace_back();
+    found->push_back(std::move(room));
+  }
   mutable std::string note_;  // what the last step could not do, for the decision's note
   // The room's model over its cuboid; every stored scan taken inside builds it.
   void Activate(const PipelineOptions& o, int r, ExplorerState* s) const {

@@ -25,6 +25,7 @@ struct ModeStages {
   const PipelineOptions& options;
   const Vectorize& vectorize;
   const RoomDetector& room_detector;
+  const GridRoomDetector& grid_room_detector;
   const Nbv3d& nbv3d;
   const RoomEntry& room_entry;
 };

@@ -35,6 +35,7 @@ void PipelineOptions::Validate() const {
   plan.Validate();
   nbv2d.Validate();
   rooms.Validate();
+  grid_rooms.Validate();
   voxel.Validate();
   body.Validate();
   nbv3d.Validate();

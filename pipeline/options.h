@@ -7,6 +7,7 @@
 
 #include "stages/dense.h"
 #include "stages/grid.h"
+#include "stages/grid_rooms.h"
 #include "stages/nbv2d.h"
 #include "stages/nbv3d.h"
 #include "stages/plan.h"
@@ -58,6 +59,7 @@ struct PipelineOptions {
   PlanOptions plan;
   Nbv2dOptions nbv2d;
   RoomsOptions rooms;
+  GridRoomsOptions grid_rooms;
   VoxelOptions voxel;
   BodyOptions body;
   Nbv3dOptions nbv3d;
@@ -75,6 +77,7 @@ struct PipelineOptions {
     v("plan", plan);
     v("nbv2d", nbv2d);
     v("rooms", rooms);
+    v("grid_rooms", grid_rooms);
     v("voxel", voxel);
     v("body", body);
     v("nbv3d", nbv3d);

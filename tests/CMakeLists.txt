@@ -3,7 +3,7 @@ roomex_test(roomex_stages_test
   SOURCES stages/synthetic.cc stages/slice_test.cc stages/vectorize_test.cc
           stages/polygon_test.cc stages/grid_plan_test.cc stages/nbv2d_test.cc
           stages/rooms_test.cc stages/voxel_test.cc stages/nbv3d_test.cc
-          stages/dense_test.cc stages/room_entry_test.cc
+          stages/dense_test.cc stages/room_entry_test.cc stages/grid_rooms_test.cc
   DEPS roomex_stages roomex_octomap)
 # io/: one executable per sub-folder, each linking only its own library.
 roomex_test(roomex_io_formats_test

@@ -29,6 +29,10 @@ std::vector<int> DecisionScans(const std::string& path) {
 
 TEST(FeedTest, StreamsAnExplorationToServeAndGetsTheSameDecisionsAndRunFolder) {
   const std::string sequence = TwoRoomsSequence();
+  // As many scans as the exploration that recorded the sequence took.
+  const nlohmann::json explored = ReadJson(sequence + "/report.json");
+  const int n = explored["scans"].get<int>();
+  ASSERT_GE(n, 3);
   ServeOptions so;
   so.listen = io::Endpoint{"127.0.0.1", 0};
   so.out_dir = TempPath("feed_served");
@@ -46,28 +50,27 @@ TEST(FeedTest, StreamsAnExplorationToServeAndGetsTheSameDecisionsAndRunFolder) {
   const FeedResult r = RunFeed(fo, out);
   const ServeResult s = served.get();
   EXPECT_TRUE(r.ok()) << r.error << "\n" << out.str();
-  EXPECT_EQ(r.scans, 4);
-  EXPECT_EQ(r.accepted, 4);
-  EXPECT_EQ(r.answered, 4);
+  EXPECT_EQ(r.scans, n);
+  EXPECT_EQ(r.accepted, n);
+  EXPECT_EQ(r.answered, n);
   EXPECT_EQ(r.refused, 0);
   EXPECT_TRUE(r.finished);
-  EXPECT_NE(out.str().find("[scan    3]"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("[scan    " + std::to_string(n - 1) + "]"), std::string::npos) << out.str();
 
   // The server ran the same pipeline on the same scans as `explore`: the same goals,
   // the same end, the same rooms.
-  const nlohmann::json explored = ReadJson(sequence + "/report.json");
   const nlohmann::json report = ReadJson(so.out_dir + "/report.json");
   EXPECT_EQ(s.status, "done");
   EXPECT_EQ(report["status"], "done");
-  EXPECT_EQ(report["scans"], 4);
+  EXPECT_EQ(report["scans"], n);
   EXPECT_EQ(report["rooms"].size(), explored["rooms"].size());
-  ASSERT_EQ(r.decisions.size(), 4u);
+  ASSERT_EQ(r.decisions.size(), static_cast<std::size_t>(n));
   EXPECT_EQ(r.decisions.back().decision, "exploration_done");
   std::ifstream explore_decisions(sequence + "/decisions.jsonl");
   std::string line;
   std::vector<nlohmann::json> goals;
   while (std::getline(explore_decisions, line)) goals.push_back(nlohmann::json::parse(line));
-  ASSERT_EQ(goals.size(), 4u);  // two_rooms has no unreachable goal
+  ASSERT_EQ(goals.size(), static_cast<std::size_t>(n));  // two_rooms has no unreachable goal
   for (std::size_t i = 0; i + 1 < goals.size(); ++i) {
     ASSERT_TRUE(r.decisions[i].has_goal);
     EXPECT_NEAR(r.decisions[i].goal_x_m, goals[i]["goal"]["x_m"].get<double>(), 1e-9);
@@ -75,8 +78,10 @@ TEST(FeedTest, StreamsAnExplorationToServeAndGetsTheSameDecisionsAndRunFolder) {
   }
   // The run folder of a served session is that of explore: scans, poses, decisions,
   // figures, models.
-  EXPECT_EQ(CountLines(so.out_dir + "/scans/poses.txt"), 4);
-  EXPECT_EQ(DecisionScans(so.out_dir + "/decisions.jsonl"), (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(CountLines(so.out_dir + "/scans/poses.txt"), n);
+  std::vector<int> ids(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) ids[static_cast<std::size_t>(i)] = i;
+  EXPECT_EQ(DecisionScans(so.out_dir + "/decisions.jsonl"), ids);
   EXPECT_TRUE(fs::exists(so.out_dir + "/figures/final.svg"));
   EXPECT_TRUE(fs::exists(so.out_dir + "/model/dense.ply"));
   EXPECT_TRUE(fs::exists(so.out_dir + "/" + std::string(io::kJournalFileName)));

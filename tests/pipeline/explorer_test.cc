@@ -22,7 +22,11 @@ Scan ScanAt(const test::Walls& w, const Vec2& at, int id) {
 // Drives the explorer with synthetic scans taken wherever it asks to go.
 TEST(ExplorerTest, ExploresTwoRoomsJoinedByADoor) {
   const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
-  Explorer ex{PipelineOptions{}};
+  // The 2D exploration of section 2 (the synthetic scans are walls only: a room's 3D
+  // phase over them would see no floor or ceiling).
+  PipelineOptions o;
+  o.explore.mode = ExploreMode::k2d;
+  Explorer ex{o};
   Vec2 at(2.0, 2.0);
   Decision d;
   int scans = 0;

@@ -366,7 +366,7 @@ TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
     ExpectVisitorCoversEveryField<std::decay_t<decltype(section)>>(key);
     ++sections;
   });
-  EXPECT_EQ(sections, 14);
+  EXPECT_EQ(sections, 15);
   // PipelineOptions itself: every member is a visited section.
   SectionSizes sl;
   all.VisitSections(sl);

@@ -1,0 +1,58 @@
+// The second room detector, on the explored occupancy grid, for the rooms Algorithm 1
+// (stages/rooms.h) cannot close: open cubicles, walls hidden behind tall furniture,
+// ragged scan-derived walls, doorways wider than its λ. It is the distance-transform
+// segmentation of the offline segmenters (Bormann et al. 2016), run on what the robot
+// has explored:
+//   1. free = explored and not occupied; its distance transform to the nearest
+//      occupied or unexplored cell;
+//   2. room cores = free cells farther than half a doorway from any of them (a doorway,
+//      or any passage narrower than door_width_m, separates cores);
+//   3. every free cell joins the core it is reached from first (a breadth-first
+//      wavefront from all cores at once), so the regions tile the explored free space;
+//   4. a region is a new room when it holds at least A_min outside the known rooms; its
+//      polygon is the outline of those cells, simplified to within a cell.
+// Online, only closed regions count (no free cell of theirs touches unexplored space:
+// nothing more can be learnt about their extent); at the end of the exploration, every
+// region does, so that every explored cell ends in a room.
+#pragma once
+
+#include <vector>
+
+#include "stages/grid.h"
+#include "stages/rooms.h"
+#include "stages/types.h"
+
+namespace roomex {
+
+struct GridRoomsOptions {
+  bool enabled = true;             // run the grid detector after Algorithm 1
+  double door_width_m = 0.0;       // passages narrower than this separate rooms; 0 = λ
+  double min_area_m2 = 0.0;        // smallest new room; 0 = A_min
+  double min_new_fraction = 0.6;   // of a region's cells outside the known rooms
+  double simplify_cells = 1.5;     // outline simplification tolerance, in cells
+  template <typename Visitor>
+  void VisitFields(Visitor&& v) {
+    v("enabled", enabled);
+    v("door_width_m", door_width_m);
+    v("min_area_m2", min_area_m2);
+    v("min_new_fraction", min_new_fraction);
+    v("simplify_cells", simplify_cells);
+  }
+  void Validate() const;           // throws std::invalid_argument naming the field
+};
+
+class GridRoomDetector {
+ public:
+  // `rooms` gives λ and A_min where the grid options leave them 0.
+  GridRoomDetector(const GridRoomsOptions& options, const RoomsOptions& rooms);
+  // New rooms (polygon, area, bbox, cuboid; no id) in the explored grid that the `known`
+  // rooms do not cover. `closed_only`: only regions that touch no unexplored cell.
+  std::vector<Room> Run(const OccupancyGrid& grid, const std::vector<Room>& known,
+                        bool closed_only) const;
+
+ private:
+  GridRoomsOptions options_;
+  RoomsOptions rooms_;
+};
+
+}  // namespace roomex

@@ -142,6 +142,62 @@ Server::Server(const ServeOptions& options, std::ostream& log) : options_(option
   journal_ = std::make_unique<io::Journal>(journal_path, jo, &recovered);
   if (recovered.status != io::JournalRecovery::Status::kOk) Log(recovered.message);
 
+  // A restart never rewrites the previous run's files before its replay has succeeded:
+  // they wait in .previous_run/ and come back if the replay fails.
+  const fs::path out(options_.out_dir), previous = out / ".previous_run";
+  auto ours = [&](const fs::path& p) {
+    const std::string name = p.filename().string();
+    return name == io::kJournalFileName || name == io::RunFolderLock::kFileName ||
+           name == previous.filename().string();
+  };
+  if (recovered.records > 0) {
+    if (fs::exists(previous)) {
+      // An earlier restart failed halfway: what is outside .previous_run/ is its partial
+      // output; the run's own files are still inside.
+      for (const fs::directory_entry& e : fs::directory_iterator(out))
+        if (!ours(e.path())) fs::remove_all(e.path());
+    } else {
+      fs::create_directories(previous);
+      for (const fs::directory_entry& e : fs::directory_iterator(out))
+        if (!ours(e.path())) fs::rename(e.path(), previous / e.path().filename());
+    }
+  }
+  try {
+    ReplayJournal(recovered);
+  } catch (...) {
+    session_.reset();
+    if (fs::exists(previous)) {
+      std::error_code rm;
+      for (const fs::directory_entry& e : fs::directory_iterator(out))
+        if (!ours(e.path())) fs::remove_all(e.path(), rm);
+      for (const fs::directory_entry& e : fs::directory_iterator(previous))
+        fs::rename(e.path(), out / e.path().filename(), rm);
+      fs::remove_all(previous, rm);
+    }
+    throw;
+  }
+  fs::remove_all(previous, ec);
+  stats_.resumed_scans = recovered.records;
+  resumed_last_id_ = last_id_;
+  if (recovered.records > 0)
+    Log("resumed " + std::to_string(recovered.records) + " scans from " + journal_->path() +
+        " (last scan id " + std::to_string(*last_id_) + ")");
+
+  listener_ = std::make_unique<io::TcpListener>(options_.listen);
+  if (options_.velodyne_port) {
+    velodyne_ = std::make_unique<io::VelodyneUdpReceiver>(
+        io::Endpoint{options_.velodyne_host, *options_.velodyne_port}, options_.velodyne);
+    velodyne_pose_ = options_.velodyne_pose;
+  }
+  if (!options_.port_file.empty())
+    io::WriteFileAtomic(options_.port_file, std::to_string(listener_->port()) + "\n");
+  Log("roomex serve: mode " + std::string(ToString(pipeline_.explore.mode)) + ", run folder " +
+      options_.out_dir + ", listening on " + options_.listen.host + ":" +
+      std::to_string(listener_->port()) +
+      (velodyne_ ? ", Velodyne on UDP port " + std::to_string(velodyne_->port()) : std::string()));
+}
+
+void Server::ReplayJournal(const io::JournalRecovery& recovered) {
   SessionOptions so;
   so.out_dir = options_.out_dir;
   so.claim_run_folder = false;  // held above
@@ -165,6 +221,7 @@ Server::Server(const ServeOptions& options, std::ostream& log) : options_(option
             ++after_done;  // accepted while the exploration_done scan was being processed
             return;
           }
+          if (options_.test_hook) options_.test_hook("replay", scan.id);
           ProcessOne(scan, /*replay=*/true);
         });
     if (replayed.records != recovered.records)
@@ -173,24 +230,6 @@ Server::Server(const ServeOptions& options, std::ostream& log) : options_(option
   if (after_done > 0)
     Log(journal_->path() + ": " + std::to_string(after_done) +
         " scans journaled after the exploration_done decision are not processed");
-  stats_.resumed_scans = recovered.records;
-  resumed_last_id_ = last_id_;
-  if (recovered.records > 0)
-    Log("resumed " + std::to_string(recovered.records) + " scans from " + journal_->path() +
-        " (last scan id " + std::to_string(*last_id_) + ")");
-
-  listener_ = std::make_unique<io::TcpListener>(options_.listen);
-  if (options_.velodyne_port) {
-    velodyne_ = std::make_unique<io::VelodyneUdpReceiver>(
-        io::Endpoint{options_.velodyne_host, *options_.velodyne_port}, options_.velodyne);
-    velodyne_pose_ = options_.velodyne_pose;
-  }
-  if (!options_.port_file.empty())
-    io::WriteFileAtomic(options_.port_file, std::to_string(listener_->port()) + "\n");
-  Log("roomex serve: mode " + std::string(ToString(pipeline_.explore.mode)) + ", run folder " +
-      options_.out_dir + ", listening on " + options_.listen.host + ":" +
-      std::to_string(listener_->port()) +
-      (velodyne_ ? ", Velodyne on UDP port " + std::to_string(velodyne_->port()) : std::string()));
 }
 
 Server::~Server() {

@@ -62,7 +62,8 @@ struct ServeOptions {
   // Testing: called for scan `scan_id` at `point`: "journal" just before Accept appends
   // the scan to the journal (under journal_mu_ only: a slow disk can be played here),
   // "process" before the pipeline takes it up and "processed" once its decision is in
-  // the outbox (no lock of the server held). Empty: none.
+  // the outbox (no lock of the server held), "replay" before a journaled scan is replayed
+  // at start-up (a throw there plays a failed restart). Empty: none.
   std::function<void(const char* point, int scan_id)> test_hook;
   bool quiet = false;                   // no progress lines
   // A run folder with files but no journal is refused unless forced (then emptied); one
@@ -140,6 +141,8 @@ class Server {
   ServeStats stats() const;
 
  private:
+  // A fresh Session, and every journaled scan replayed through it.
+  void ReplayJournal(const io::JournalRecovery& recovered);
   enum class AcceptStatus { kAccepted, kQueueFull, kRefused };
   enum class ConnectionEnd { kDisconnected, kBye, kStop };
 

@@ -560,6 +560,37 @@ TEST(ServeDurabilityTest, AScanFarFromTheMapIsRefusedBeforeItIsJournaled) {
   EXPECT_EQ(rec.records, 2);
 }
 
+// A restart that fails halfway through its replay used to leave the previous run's
+// decisions.jsonl rewritten (2,782 -> 1,074 bytes): it now waits in .previous_run/ and is
+// put back, and the next restart succeeds.
+TEST(ServeDurabilityTest, AFailedRestartLeavesThePreviousRunsFilesAsTheyWere) {
+  ServeOptions o = Options("serve_failed_restart");
+  const std::vector<Scan> scans = CycledScans(3);
+  {
+    RunningServer s(o);
+    RawDriver d(s.port());
+    for (const Scan& scan : scans) {
+      ASSERT_TRUE(d.Send(ScanFrame(scan)));
+      EXPECT_EQ(d.Ack().status, io::AckMessage::Status::kAccepted);
+    }
+    ASSERT_TRUE(s.WaitFor([](const ServeStats& st) { return st.processed == 3; }));
+  }
+  const std::string decisions = (fs::path(o.out_dir) / "decisions.jsonl").string();
+  const std::string before = Slurp(decisions);
+  ASSERT_FALSE(before.empty());
+  o.test_hook = [](const char* point, int id) {
+    if (std::string(point) == "replay" && id == 1) throw std::runtime_error("replay failed here");
+  };
+  std::ostringstream log;
+  EXPECT_THROW(Server(o, log), std::runtime_error);
+  EXPECT_EQ(Slurp(decisions), before);
+  EXPECT_FALSE(fs::exists(fs::path(o.out_dir) / ".previous_run"));
+  o.test_hook = nullptr;
+  RunningServer again(o);
+  EXPECT_EQ(again.server().stats().resumed_scans, 3);
+  EXPECT_FALSE(fs::exists(fs::path(o.out_dir) / ".previous_run"));
+}
+
 TEST(ServeHostileClientTest, ASilentConnectionIsDroppedAtTheHandshakeDeadline) {
   ServeOptions o = Options("serve_handshake");
   o.handshake_timeout_s = 1.0;

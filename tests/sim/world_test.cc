@@ -833,6 +833,9 @@ TEST(WorldBudgetTest, FarCoordinatesHugeThicknessAndHugeFurnitureAreRefused) {
                 error.find("must be") != std::string::npos)
         << name << ": " << error;
   }
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  EXPECT_LT(ru.ru_maxrss, 1024L * 1024L) << "peak RSS in KiB";
 }
 
 TEST(WorldBudgetTest, AMeshWithOneFarVertexIsRefused) {
@@ -862,6 +865,9 @@ TEST(WorldBudgetTest, AHugeDeclaredFloorPlanIsRefusedBeforeDecoding) {
   const std::string error = ErrorOf([&] { World::LoadAny(path); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, "32000 x 32000 pixels");
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  EXPECT_LT(ru.ru_maxrss, 1024L * 1024L) << "peak RSS in KiB";
 }
 
 TEST(WorldBudgetTest, ABmpNamedPngAndATinyPlanAreRefused) {

@@ -1,6 +1,7 @@
 #include "stages/voxel.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <cmath>
 
@@ -164,6 +165,9 @@ TEST(VoxelModelTest, ACuboidOverTheVoxelBudgetIsRefusedBeforeAllocating) {
                                           Eigen::Vector3d(5000, 5000, 2.8))),
                std::length_error);
   EXPECT_EQ(m.dims(), dims);
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  EXPECT_LT(ru.ru_maxrss, 1024L * 1024L) << "peak RSS in KiB";
 }
 
 TEST(VoxelOptionsTest, RejectsBadValuesNamingTheField) {

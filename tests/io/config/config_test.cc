@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -380,6 +381,12 @@ TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
 namespace roomex::io {
 namespace {
 
+long PeakRssKiB() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss;
+}
+
 // Bounded by design: values that used to be accepted and then take minutes and
 // gigabytes are refused when the config is read, naming the field.
 TEST(ConfigBoundsTest, ValuesThatWouldTakeTheMachineDownAreRefusedNamingTheField) {
@@ -398,6 +405,7 @@ TEST(ConfigBoundsTest, ValuesThatWouldTakeTheMachineDownAreRefusedNamingTheField
     const std::string error = ParseError(yaml);
     EXPECT_NE(error.find(field), std::string::npos) << yaml << " -> " << error;
   }
+  EXPECT_LT(PeakRssKiB(), 1024L * 1024L);
 }
 
 TEST(ConfigBoundsTest, TwoMillionBeamElevationsAreRefusedWithoutQuotingThem) {
@@ -407,6 +415,7 @@ TEST(ConfigBoundsTest, TwoMillionBeamElevationsAreRefusedWithoutQuotingThem) {
   const std::string error = ParseError(yaml);
   EXPECT_NE(error.find("sensor.beam_elevations_deg"), std::string::npos) << error.substr(0, 300);
   EXPECT_LT(error.size(), 400u);
+  EXPECT_LT(PeakRssKiB(), 1024L * 1024L);
 }
 
 TEST(ConfigBoundsTest, OnlyRegularFilesOfSaneSizeAreRead) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -134,6 +135,8 @@ struct Row {
   std::string error;
   int scans = 0;
   double time_s = 0.0;
+  double explored_fraction = 0.0;   // explored / reachable free area
+  std::vector<double> rooms_ms;     // room detection's time, one per scan
   sim::SegmentationScore score;
   Json json;
 };
@@ -143,6 +146,12 @@ const char* kScoreKeys[] = {"precision_room_mean", "precision_pixel", "recall_ro
 
 std::vector<double> ScoreValues(const sim::SegmentationScore& s) {
   return {s.precision_room_mean, s.precision_pixel, s.recall_room_mean, s.recall_pixel, s.mean_iou};
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::floor(q * (v.size() - 1) + 0.5)))];
 }
 
 std::string Fmt(const char* format, double v) {
@@ -219,6 +228,11 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   row->score = sim::Score(detected, truth, free_mask);
   row->status = report.status;
   row->scans = report.scans;
+  row->explored_fraction = report.reachable_free_area_m2 > 0
+                               ? report.explored_area_m2 / report.reachable_free_area_m2
+                               : 0.0;
+  for (const StageTimes& t : report.times_per_scan)
+    if (const auto it = t.find("rooms"); it != t.end()) row->rooms_ms.push_back(it->second);
   const sim::SegmentationScore& s = row->score;
 
   const fs::path figure = figures_dir / (job.Key() + ".png");
@@ -236,6 +250,9 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   const double px_m2 = res * res;
   Json& j = row->json;
   j["explored_area_m2"] = report.explored_area_m2;
+  j["explored_fraction"] = row->explored_fraction;
+  j["rooms_ms_median"] = Quantile(row->rooms_ms, 0.5);
+  j["rooms_ms_p95"] = Quantile(row->rooms_ms, 0.95);
   j["reachable_free_area_m2"] = report.reachable_free_area_m2;
   j["path_length_m"] = report.path_length_m;
   j["figure"] = figure.string();
@@ -288,9 +305,12 @@ template <typename Keep>
 Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) {
   std::vector<double> sum(std::size(kScoreKeys), 0.0);
   int n = 0, det = 0, gt = 0, scans = 0;
-  double time_s = 0.0;
+  double time_s = 0.0, explored = 0.0;
+  std::vector<double> rooms_ms;
   for (const Row& r : rows) {
     if (r.status == "error" || !keep(r)) continue;
+    explored += r.explored_fraction;
+    rooms_ms.insert(rooms_ms.end(), r.rooms_ms.begin(), r.rooms_ms.end());
     const std::vector<double> v = ScoreValues(r.score);
     for (std::size_t k = 0; k < v.size(); ++k) sum[k] += v[k];
     det += r.score.detected_rooms;
@@ -307,38 +327,47 @@ Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) 
   j["gt_rooms_total"] = gt;
   j["scans_mean"] = n ? static_cast<double>(scans) / n : 0.0;
   j["time_s_total"] = time_s;
+  j["explored_fraction"] = n ? explored / n : 0.0;
+  j["rooms_ms_median"] = Quantile(rooms_ms, 0.5);  // over every scan of these maps
+  j["rooms_ms_p95"] = Quantile(rooms_ms, 0.95);
   return j;
 }
 
 std::string TableHeader() {
   char buf[200];
-  std::snprintf(buf, sizeof(buf), "%-22s %-10s %5s %-9s %4s %4s %7s %7s %7s %7s %7s %8s", "map",
-                "variant", "scans", "status", "det", "gt", "P_room", "P_pix", "R_room", "R_pix",
-                "IoU", "time_s");
+  std::snprintf(buf, sizeof(buf), "%-22s %-10s %5s %-9s %6s %4s %4s %7s %7s %7s %7s %7s %9s %8s",
+                "map", "variant", "scans", "status", "expl%", "det", "gt", "P_room", "P_pix",
+                "R_room", "R_pix", "IoU", "rooms_ms", "time_s");
   return buf;
 }
 
 std::string TableRow(const Row& r) {
   char buf[240];
   const sim::SegmentationScore& s = r.score;
+  const std::string rooms_ms = Fmt("%.0f", Quantile(r.rooms_ms, 0.5)) + "/" +
+                               Fmt("%.0f", Quantile(r.rooms_ms, 0.95));
   std::snprintf(buf, sizeof(buf),
-                "%-22s %-10s %5d %-9s %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %8.1f",
+                "%-22s %-10s %5d %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
                 r.job.name.c_str(), r.job.variant.c_str(), r.scans, r.status.c_str(),
-                s.detected_rooms, s.gt_rooms, s.precision_room_mean, s.precision_pixel,
-                s.recall_room_mean, s.recall_pixel, s.mean_iou, r.time_s);
+                100.0 * r.explored_fraction, s.detected_rooms, s.gt_rooms,
+                s.precision_room_mean, s.precision_pixel, s.recall_room_mean, s.recall_pixel,
+                s.mean_iou, rooms_ms.c_str(), r.time_s);
   return buf;
 }
 
 std::string MeanRow(const Json& m, const std::string& variant) {
   char buf[240];
+  const std::string rooms_ms = Fmt("%.0f", m["rooms_ms_median"].get<double>()) + "/" +
+                               Fmt("%.0f", m["rooms_ms_p95"].get<double>());
   std::snprintf(buf, sizeof(buf),
-                "%-22s %-10s %5.0f %-9s %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %8.1f",
+                "%-22s %-10s %5.0f %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
                 ("mean (" + std::to_string(m["maps"].get<int>()) + " maps)").c_str(),
                 variant.c_str(), m["scans_mean"].get<double>(), "",
+                100.0 * m["explored_fraction"].get<double>(),
                 m["detected_rooms_total"].get<int>(), m["gt_rooms_total"].get<int>(),
                 m["precision_room_mean"].get<double>(), m["precision_pixel"].get<double>(),
                 m["recall_room_mean"].get<double>(), m["recall_pixel"].get<double>(),
-                m["mean_iou"].get<double>(), m["time_s_total"].get<double>());
+                m["mean_iou"].get<double>(), rooms_ms.c_str(), m["time_s_total"].get<double>());
   return buf;
 }
 
@@ -418,6 +447,10 @@ int Run(const BenchArgs& a) {
   }
   for (const auto& [variant, m] : by_variant.items()) std::cout << MeanRow(m, variant) << "\n";
   if (by_variant.size() > 1) std::cout << MeanRow(j["mean"], "all") << "\n";
+  // Published figures on the 20 IPA maps (offline, on the complete map), for comparison:
+  std::cout << "published (offline, complete maps; room means P / R):\n"
+               "  ROSE2 (Luperto et al. 2022)     plain 0.933 / 0.976   furnished 0.935 / 0.910\n"
+               "  Voronoi (Bormann et al. 2016)   plain 0.948 / 0.950   furnished 0.945 / 0.866\n";
   std::cout << "\nresults: " << out.string() << "\nfigures: " << figures_dir.string() << "/\n"
             << "total "
             << Fmt("%.0f",

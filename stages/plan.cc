@@ -33,6 +33,60 @@ bool SnapToTraversable(const OccupancyGrid& g, const Vec2& p, double snap_m, Cel
   return std::isfinite(best);
 }
 
+// The nearest traversable cell reachable from `p` over explored cells that are not
+// occupied (the inflation ignored), within a path of `escape_m`; its path length in
+// `*len_m`.
+bool EscapeToTraversable(const OccupancyGrid& g, const Vec2& p, double escape_m, CellIndex* out,
+                         double* len_m) {
+  const CellIndex c = g.ToCell(p);
+  // Never out of an obstacle itself (that would walk through a wall).
+  if (!g.Inside(c) || g.Occupied(c) || escape_m <= 0) return false;
+  const double res = g.resolution_m();
+  const int r = static_cast<int>(std::ceil(escape_m / res)) + 1;
+  const int side = 2 * r + 1;
+  std::vector<double> dist(static_cast<std::size_t>(side) * side,
+                           std::numeric_limits<double>::infinity());
+  auto local = [&](const CellIndex& n) {
+    return static_cast<std::size_t>(n.iy - c.iy + r) * side + (n.ix - c.ix + r);
+  };
+  using Item = std::pair<double, CellIndex>;
+  auto cmp = [](const Item& a, const Item& b) { return a.first > b.first; };
+  std::priority_queue<Item, std::vector<Item>, decltype(cmp)> open(cmp);
+  dist[local(c)] = 0;
+  open.push({0.0, c});
+  static const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1}, dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  while (!open.empty()) {
+    const auto [d, cell] = open.top();
+    open.pop();
+    if (d > dist[local(cell)]) continue;
+    if (g.Traversable(cell)) {
+      *out = cell;
+      *len_m = d;
+      return true;
+    }
+    for (int k = 0; k < 8; ++k) {
+      const CellIndex n{cell.ix + dx[k], cell.iy + dy[k]};
+      if (std::abs(n.ix - c.ix) > r || std::abs(n.iy - c.iy) > r) continue;
+      if (!g.Inside(n) || g.Occupied(n) || !g.Explored(n)) continue;
+      const double nd = d + (k < 4 ? 1.0 : M_SQRT2) * res;
+      if (nd > escape_m || nd >= dist[local(n)]) continue;
+      dist[local(n)] = nd;
+      open.push({nd, n});
+    }
+  }
+  return false;
+}
+
+// Snap, or else escape: the cell the search starts from and the distance to it.
+bool StartCell(const OccupancyGrid& g, const Vec2& p, const PlanOptions& o, CellIndex* out,
+               double* len_m) {
+  if (SnapToTraversable(g, p, o.start_snap_m, out)) {
+    *len_m = (g.ToWorld(*out) - p).norm();
+    return true;
+  }
+  return EscapeToTraversable(g, p, o.escape_m, out, len_m);
+}
+
 // Every cell on the straight line between two cells is traversable.
 bool Passable(const OccupancyGrid& g, const CellIndex& c, const PlanOptions& o);
 
@@ -71,16 +125,20 @@ const char* ToString(PlanStatus s) {
 void PlanOptions::Validate() const {
   if (!(start_snap_m >= 0.0 && start_snap_m < 5.0))
     throw std::invalid_argument("plan.start_snap_m: must be in [0, 5)");
+  if (!(escape_m >= 0.0 && escape_m <= 10.0))
+    throw std::invalid_argument("plan.escape_m: must be in [0, 10] m");
 }
 
 PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
                     const PlanOptions& options) {
   PlanResult res;
   CellIndex s, t;
-  if (!SnapToTraversable(g, start, options.start_snap_m, &s)) {
+  double escape_len_m = 0.0;
+  if (!StartCell(g, start, options, &s, &escape_len_m)) {
     res.status = PlanStatus::kStartBlocked;
     return res;
   }
+  (void)escape_len_m;  // the path itself starts at `start`: its length counts the escape
   t = g.ToCell(goal);
   if (!g.Traversable(t)) {
     res.status = PlanStatus::kGoalBlocked;
@@ -152,12 +210,13 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
   const std::size_t cells = static_cast<std::size_t>(w) * g.height();
   dist_m_.assign(cells, kInfF);
   CellIndex s;
-  if (!SnapToTraversable(g, start, options.start_snap_m, &s)) return;
+  double start_len_m = 0.0;
+  if (!StartCell(g, start, options, &s, &start_len_m)) return;
   start_ok_ = true;
   const double res = g.resolution_m();
   std::priority_queue<QueueItem, std::vector<QueueItem>, std::greater<>> open;
   const std::size_t si = g.Index(s);
-  dist_m_[si] = static_cast<float>((g.ToWorld(s) - start).norm());
+  dist_m_[si] = static_cast<float>(start_len_m);
   open.push({static_cast<double>(dist_m_[si]), si});
   while (!open.empty()) {
     const QueueItem top = open.top();

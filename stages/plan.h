@@ -22,6 +22,12 @@ struct PlanResult {
 // search then starts from the nearest traversable cell within `start_snap_m`.
 struct PlanOptions {
   double start_snap_m = 0.3;
+  // When no traversable cell lies within start_snap_m (the robot stands where obstacles
+  // seen since make its spot look too narrow, e.g. among chairs), the search starts from
+  // the nearest traversable cell reachable over cells that are merely not occupied,
+  // within this path length. The robot got there, so it can get out; without this the
+  // whole map looks unreachable and the exploration ends early.
+  double escape_m = 1.5;
   // Optimistic planning: paths may cross cells not yet explored (unless near an
   // observed obstacle), as frontier planners do; the goal itself must be traversable.
   // Off by default: on the IPA maps it sent the robot into pockets it then could not
@@ -32,6 +38,7 @@ struct PlanOptions {
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("start_snap_m", start_snap_m);
+    v("escape_m", escape_m);
     v("unknown_is_free", unknown_is_free);
   }
   void Validate() const;

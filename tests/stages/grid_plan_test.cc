@@ -98,5 +98,38 @@ TEST(PlanTest, OptimisticPlanningCrossesUnexploredSpaceButNotObstacles) {
   EXPECT_EQ(PlanPath(g, {2, 1}, {8, 1}).status, PlanStatus::kNoPath);
 }
 
+// A robot among chairs: obstacles seen since it arrived leave no traversable cell within
+// start_snap_m of it. It got there, so it can get out: the search starts at the nearest
+// traversable cell reachable over cells that are merely not occupied. Without that, the
+// whole map looked unreachable and the exploration ended "done".
+TEST(PlanTest, ARobotBoxedInByInflationEscapesToTheOpenMap) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {8, 0}, {8, 6}, {0, 6}}});
+  // Chairs around (2, 3), 0.25 m away on three sides, a 0.5 m wide gap open towards +x
+  // (narrower than the robot's 0.6 m on the map, but it is where the robot came in).
+  std::vector<Vec2> legs;
+  for (double t = -0.5; t <= 0.5; t += 0.02) legs.push_back({2.0 - 0.25, 3.0 + t});
+  for (double x = 1.75; x <= 2.5; x += 0.02) {
+    legs.push_back({x, 3.0 - 0.25});
+    legs.push_back({x, 3.0 + 0.25});
+  }
+  g.MarkOccupied(legs);
+  g.UpdateTraversable();
+  ASSERT_FALSE(g.Traversable(g.ToCell({2.0, 3.0})));
+  PlanOptions no_escape;
+  no_escape.escape_m = 0.0;
+  const DistanceField stuck(g, {2.0, 3.0}, no_escape);
+  EXPECT_FALSE(stuck.start_ok());
+  const DistanceField df(g, {2.0, 3.0}, PlanOptions{});
+  ASSERT_TRUE(g.Traversable(g.ToCell({3.0, 3.0})));
+  for (double x = 2.0; x <= 2.9; x += 0.05)
+    ASSERT_FALSE(g.Occupied(g.ToCell({x, 3.0}))) << x;
+  ASSERT_TRUE(g.Explored(g.ToCell({2.0, 3.0})));
+  ASSERT_TRUE(df.start_ok());
+  EXPECT_TRUE(std::isfinite(df.DistanceM({6.0, 3.0})));
+  EXPECT_GT(df.DistanceM({6.0, 3.0}), 3.9);
+  EXPECT_EQ(PlanPath(g, {2.0, 3.0}, {6.0, 3.0}).status, PlanStatus::kOk);
+}
+
 }  // namespace
 }  // namespace roomex

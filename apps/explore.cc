@@ -151,7 +151,8 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   robot_options.clearance_m = options.slice.obstacle_min_m;
   sim::Robot robot(world, robot_options);
   const sim::GroundTruth truth = sim::ComputeGroundTruth(
-      world, options.sensor.mount_height_m, options.slice.half_band_m, 0.02);
+      world, options.sensor.mount_height_m, options.slice.half_band_m, 0.02,
+      &robot.collision_grid());
   // A world the robot cannot explore is an error that says why, not "done, 0% explored".
   if (!(truth.reachable_free_area_m2 > 0.0)) {
     std::ostringstream why;
@@ -173,6 +174,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   so.context_boxes = ContextBoxes(world, options.sensor.mount_height_m);
   Session session(options, so);
   io::RunReport& report = session.report();
+  report.connected_free_area_m2 = truth.connected_free_area_m2;
   std::string status = "max_scans";
   if (!args.quiet)
     progress << "roomex explore: world " << world.name << " (" << world.mesh.triangles.size()
@@ -211,8 +213,9 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
                                        unreachable_now)
                << "\n" << std::flush;
     if (done) {
-      // Stuck: the planner still had goals, but the robot could reach none of them.
-      status = unreachable_now > 0 ? "stuck" : "done";
+      // Done also when the last goals could not be reached: the report names the
+      // frontiers left and why (frontiers_left, goals_given_up).
+      status = "done";
       break;
     }
   }
@@ -279,7 +282,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     progress << "status " << report.status
              << (report.frontiers_unreached
                      ? " (" + std::to_string(report.frontiers_unreached) +
-                           " frontiers could not be reached)"
+                           " frontiers could not be reached: see frontiers_left in report.json)"
                      : std::string())
              << ": " << report.scans << " scans, path "
              << std::setprecision(1) << report.path_length_m << " m, explored "
@@ -325,7 +328,7 @@ int Explore(int argc, char** argv) {
   a.config_path = "configs/default.yaml";
   FlagReader f("explore",
                "Runs a whole exploration in simulation: scan, decide, drive, until the "
-               "exploration is done, stuck or at its maximum of scans; writes a run folder "
+               "exploration is done or at its maximum of scans; writes a run folder "
                "(report.json, figures/, model/). Exit code 0 when done, 3 otherwise.");
   f.String("--world", "PATH", "YAML world, floor-plan PNG, STL or OBJ (default "
                               "data/worlds/office.yaml)", &a.world_path)

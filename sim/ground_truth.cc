@@ -1,8 +1,13 @@
 #include "sim/ground_truth.h"
 
+#include "stages/plan.h"
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
 
 namespace roomex::sim {
 namespace {
@@ -68,8 +73,57 @@ OccupancyGrid RasterizeBand(const TriangleMesh& mesh, double z_min, double z_max
   return g;
 }
 
+namespace {
+// The cells of `collision` the robot's body can cover: within its radius of a
+// traversable cell connected to `start` (4-connected flood over the traversable mask).
+std::vector<std::uint8_t> SweptCells(const OccupancyGrid& collision, const Vec2& start) {
+  const int w = collision.width(), h = collision.height();
+  std::vector<std::uint8_t> swept(static_cast<std::size_t>(w) * h, 0);
+  // A start inside the inflation (among furniture) counts from the nearest spot where the
+  // body fits, as the planner escapes to it (plan.escape_m).
+  CellIndex s = collision.ToCell(start);
+  if (!collision.Traversable(s)) {
+    const int r = static_cast<int>(std::ceil(PlanOptions{}.escape_m / collision.resolution_m()));
+    double best = std::numeric_limits<double>::infinity();
+    const CellIndex c0 = s;
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        const CellIndex n{c0.ix + dx, c0.iy + dy};
+        const double d2 = static_cast<double>(dx) * dx + static_cast<double>(dy) * dy;
+        if (d2 < best && d2 <= static_cast<double>(r) * r && collision.Traversable(n)) {
+          best = d2;
+          s = n;
+        }
+      }
+    if (!collision.Traversable(s)) return swept;
+  }
+  cv::Mat1b not_reached(h, w, static_cast<unsigned char>(255));
+  std::deque<CellIndex> queue{s};
+  not_reached(s.iy, s.ix) = 0;
+  while (!queue.empty()) {
+    const CellIndex c = queue.front();
+    queue.pop_front();
+    const CellIndex nbrs[4] = {{c.ix + 1, c.iy}, {c.ix - 1, c.iy}, {c.ix, c.iy + 1}, {c.ix, c.iy - 1}};
+    for (const CellIndex& n : nbrs) {
+      if (!collision.Traversable(n) || not_reached(n.iy, n.ix) == 0) continue;
+      not_reached(n.iy, n.ix) = 0;
+      queue.push_back(n);
+    }
+  }
+  cv::Mat1f dist;
+  cv::distanceTransform(not_reached, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  // The body reaches its radius around each centre cell, and half a cell more (cells
+  // are judged by their centres).
+  const float r_cells = static_cast<float>(collision.options().robot_radius_m /
+                                           collision.resolution_m() + 0.5);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) swept[static_cast<std::size_t>(y) * w + x] = dist(y, x) <= r_cells;
+  return swept;
+}
+}  // namespace
+
 GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, double half_band_m,
-                               double resolution_m) {
+                               double resolution_m, const OccupancyGrid* robot_collision) {
   GridOptions go;
   go.resolution_m = resolution_m;
   go.robot_radius_m = 0.0;
@@ -80,6 +134,13 @@ GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, doub
   GroundTruth gt;
   const CellIndex s = g.ToCell(world.start.xy());
   if (!g.Inside(s) || g.Occupied(s)) return gt;
+  const std::vector<std::uint8_t> swept =
+      robot_collision ? SweptCells(*robot_collision, world.start.xy()) : std::vector<std::uint8_t>{};
+  auto in_swept = [&](const CellIndex& c) {
+    const CellIndex r = robot_collision->ToCell(g.ToWorld(c));
+    return robot_collision->Inside(r) && swept[robot_collision->Index(r)] != 0;
+  };
+  int connected_cells = 0;
   // Flood fill of free cells (4-connected) from the start; a fill that reaches the
   // grid's border has escaped the building and is cut there.
   std::vector<char> seen(static_cast<std::size_t>(g.width()) * g.height(), 0);
@@ -88,7 +149,8 @@ GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, doub
   while (!queue.empty()) {
     const CellIndex c = queue.front();
     queue.pop_front();
-    ++gt.reachable_free_cells;
+    ++connected_cells;
+    if (!robot_collision || in_swept(c)) ++gt.reachable_free_cells;
     const CellIndex nbrs[4] = {{c.ix + 1, c.iy}, {c.ix - 1, c.iy}, {c.ix, c.iy + 1}, {c.ix, c.iy - 1}};
     for (const CellIndex& n : nbrs) {
       if (!g.Inside(n) || g.Occupied(n) || seen[g.Index(n)]) continue;
@@ -97,6 +159,7 @@ GroundTruth ComputeGroundTruth(const World& world, double scanner_height_m, doub
     }
   }
   gt.reachable_free_area_m2 = gt.reachable_free_cells * resolution_m * resolution_m;
+  gt.connected_free_area_m2 = connected_cells * resolution_m * resolution_m;
   return gt;
 }
 

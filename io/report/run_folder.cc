@@ -226,11 +226,21 @@ void RunFolder::WriteReport(const RunReport& r) const {
   j["path_length_m"] = r.path_length_m;
   j["explored_area_m2"] = r.explored_area_m2;
   j["reachable_free_area_m2"] = r.reachable_free_area_m2;
+  j["connected_free_area_m2"] = r.connected_free_area_m2;
   j["explored_fraction"] =
       r.reachable_free_area_m2 > 0 ? r.explored_area_m2 / r.reachable_free_area_m2 : 0.0;
   j["unreachable_goals"] = r.unreachable_goals;
   j["jump_edges_left"] = r.jump_edges_left;
   j["frontiers_unreached"] = r.frontiers_unreached;
+  json left = json::array();
+  for (const RunReport::FrontierLeft& f : r.frontiers_left)
+    left.push_back({{"candidate", {f.candidate_world.x(), f.candidate_world.y()}}, {"why", f.why}});
+  j["frontiers_left"] = left;
+  json given_up = json::array();
+  for (const GivenUpGoal& g : r.goals_given_up)
+    given_up.push_back(
+        {{"goal", {g.goal_world.x(), g.goal_world.y()}}, {"scan", g.scan_id}, {"why", g.why}});
+  j["goals_given_up"] = given_up;
   j["wall_time_s"] = r.wall_time_s;
   json timing = json::object();
   for (const auto& [stage, s] : SummarizeTimes(r.times_per_scan))

@@ -29,17 +29,25 @@ struct TimingSummary {
 std::map<std::string, TimingSummary> SummarizeTimes(const std::vector<StageTimes>& per_scan);
 
 struct RunReport {
-  std::string status;                 // "done", "max_scans" or "stuck"
+  std::string status;                 // "done" or "max_scans"
   std::string mode;
   std::string world;
   std::string sensor;
   int scans = 0;
   double path_length_m = 0.0;
   double explored_area_m2 = 0.0;
-  double reachable_free_area_m2 = 0.0;  // from the true world (simulation)
+  double reachable_free_area_m2 = 0.0;  // from the true world (simulation): by the robot
+  double connected_free_area_m2 = 0.0;  // the same through gaps of any width
   int unreachable_goals = 0;
   int jump_edges_left = 0;            // open frontiers (jump edges > Δr) when it ended
   int frontiers_unreached = 0;        // of those, ones whose candidate was blocked or unreachable
+  // Those frontiers, each with where its candidate stood and why it was not visited.
+  struct FrontierLeft {
+    Vec2 candidate_world = Vec2::Zero();
+    std::string why;                  // "blocked: ...", "unreachable: ...", ...
+  };
+  std::vector<FrontierLeft> frontiers_left;
+  std::vector<GivenUpGoal> goals_given_up;  // every goal given up, with why
   double wall_time_s = 0.0;
   std::vector<StageTimes> times_per_scan;
   std::vector<Room> rooms;            // detected rooms (rooms mode)

@@ -41,7 +41,7 @@ struct ExploreOutcome {
   std::string run_dir;
 };
 
-// Runs the loop scan -> decide -> drive until done, stuck or max_scans. Progress lines
+// Runs the loop scan -> decide -> drive until done or max_scans. Progress lines
 // go to `progress`. Throws std::runtime_error (or io::ConfigError) on bad input.
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress);
 

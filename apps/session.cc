@@ -135,7 +135,7 @@ Decision Session::GoalUnreachable(const Decision& failed, const Pose2& robot,
                                   const std::string& why) {
   ++report_.unreachable_goals;
   folder_->AppendDecision(failed, robot, "unreachable: " + why);
-  return explorer_->GoalUnreachable(failed.goal.xy());
+  return explorer_->GoalUnreachable(failed.goal.xy(), why);
 }
 
 void Session::Settle(const Decision& d, const Pose2& robot, const std::string& outcome,
@@ -156,9 +156,25 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
   report_.explored_area_m2 = d.explored_area_m2;
   report_.jump_edges_left = d.open_jump_edges;
   report_.frontiers_unreached = 0;
-  for (const Candidate& c : d.nbv2d.candidates)
-    report_.frontiers_unreached += c.status == Candidate::Status::kBlocked ||
-                                   c.status == Candidate::Status::kUnreachable;
+  report_.frontiers_left.clear();
+  const Explorer& ex = *explorer_;
+  for (const Candidate& c : d.nbv2d.candidates) {
+    if (c.status != Candidate::Status::kBlocked && c.status != Candidate::Status::kUnreachable)
+      continue;
+    ++report_.frontiers_unreached;
+    io::RunReport::FrontierLeft f;
+    f.candidate_world = c.position_world;
+    if (c.status == Candidate::Status::kBlocked) {
+      f.why = "blocked: no cell in front of it where the robot fits";
+    } else {
+      f.why = "unreachable: no path to it on the inflated grid (a passage narrower than the robot)";
+      for (const GivenUpGoal& g : ex.given_up())  // a goal given up there says more
+        if ((g.goal_world - c.position_world).norm() <= ex.options().nbv2d.visited_radius_m)
+          f.why = g.why;
+    }
+    report_.frontiers_left.push_back(std::move(f));
+  }
+  report_.goals_given_up = ex.given_up();
   const Explorer& e = *explorer_;
   const bool done = d.kind == Decision::Kind::kExplorationDone;
   const int n = report_.scans;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "stages/ring.h"
@@ -146,6 +147,13 @@ Decision Explorer::ProcessScan(const Scan& input) {
     note += ScanNote(scan.id, "dropped " + std::to_string(dropped_far) +
                                   " returns beyond the sensor's range; ");
   s_.store.Add(scan);
+  // The stall guard counts scans taken on 2D goals in a row (a 3D view or a refused
+  // scan breaks the run).
+  if (s_.last_goal_2d) {
+    if (s_.stall_scans++ == 0) s_.stall_start_area_m2 = s_.ep.AreaM2();
+  } else {
+    s_.stall_scans = 0;
+  }
   s_.robot_xy = scan.T_world_sensor.translation().head<2>();
   s_.visited.push_back(s_.robot_xy);
   if (s_.pending_3d_goal && s_.active_room >= 0) ++s_.progress[s_.active_room].scans_3d;
@@ -180,7 +188,8 @@ Decision Explorer::ProcessScan(const Scan& input) {
   dense_.Add(scan);
   timer.Lap("dense");
 
-  Decision d = Decide(scan.id, std::move(times), note);
+  if (!found.empty()) s_.stall_scans = 0;  // a new room is progress
+  Decision d = Decide(scan.id, std::move(times), note, /*after_scan=*/true);
   d.new_rooms.insert(d.new_rooms.begin(), found.begin(), found.end());
   d.far_points_dropped = dropped_far;
   return d;
@@ -206,16 +215,25 @@ void Explorer::UpdateGrid(const SliceResult& slice) {
 
 Eigen::AlignedBox3d Explorer::ExploredBounds() const { return ExploredBoundsOf(s_, options_); }
 
-Decision Explorer::GoalUnreachable(const Vec2& goal_world) {
-  s_.unreachable.push_back(goal_world);
+Decision Explorer::GoalUnreachable(const Vec2& goal_world, const std::string& why) {
+  const int scan_id = s_.store.size() > 0 ? s_.store.Meta(s_.store.size() - 1).id : 0;
+  s_.GiveUp(goal_world, scan_id, "unreachable" + (why.empty() ? "" : ": " + why));
   if (s_.pending_3d_goal && s_.active_room >= 0) ++s_.progress[s_.active_room].replans_3d;
   s_.pending_3d_goal = false;
-  return Decide(s_.store.size() > 0 ? s_.store.Meta(s_.store.size() - 1).id : 0, {},
-                "goal unreachable, replanned");
+  return Decide(scan_id, {}, "goal unreachable, replanned");
 }
 
-Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note) {
+int Explorer::CountChoice(const Vec2& goal_world) {
+  for (auto& [at, count] : s_.goals_chosen)
+    if ((at - goal_world).norm() <= options_.nbv2d.visited_radius_m) return ++count;
+  s_.goals_chosen.emplace_back(goal_world, 1);
+  return 1;
+}
+
+Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note,
+                          bool after_scan) {
   StageTimer timer(&times);
+  s_.last_goal_2d = false;
   Decision d;
   d.scan_id = scan_id;
   d.mode = options_.explore.mode;
@@ -252,6 +270,33 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     if (!inside_done) edges.push_back(e);
   }
   d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.unreachable);
+  const ExploreOptions& xo = options_.explore;
+  if (after_scan && xo.stall_scans > 0 && s_.stall_scans >= xo.stall_scans &&
+      d.explored_area_m2 - s_.stall_start_area_m2 < xo.stall_min_area_m2) {
+    // A stall: the last scans on 2D goals added (almost) nothing. The frontiers left are
+    // given up, by name, rather than visited forever.
+    char why[160];
+    std::snprintf(why, sizeof(why), "stall: %d scans on 2D goals added %.2f m^2", s_.stall_scans,
+                  d.explored_area_m2 - s_.stall_start_area_m2);
+    for (Candidate& c : d.nbv2d.candidates)
+      if (c.status == Candidate::Status::kOk) {
+        s_.GiveUp(c.position_world, scan_id, why);
+        c.status = Candidate::Status::kUnreachable;
+      }
+    d.nbv2d.best = -1;
+    d.note += std::string(why) + ": the frontiers left are given up; ";
+    s_.stall_scans = 0;
+  }
+  // The loop guard: a spot chosen again and again without a scan there is given up.
+  for (int guard = 0; after_scan && d.nbv2d.best >= 0 && guard < 1000; ++guard) {
+    const Vec2 g = d.nbv2d.candidates[d.nbv2d.best].position_world;
+    const int times_chosen = CountChoice(g);
+    if (times_chosen <= xo.max_goal_repeats) break;
+    s_.GiveUp(g, scan_id,
+              "loop: chosen " + std::to_string(times_chosen) + " times, never scanned there");
+    d.note += "goal given up after " + std::to_string(times_chosen - 1) + " visits short of it; ";
+    d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.unreachable);
+  }
   timer.Lap("nbv2d");
   for (const Candidate& c : d.nbv2d.candidates)
     d.open_jump_edges += c.status != Candidate::Status::kClosed;
@@ -264,6 +309,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
   } else {
     mode_->DecideWithoutFrontier(stages_, distances, &s_, &d);
   }
+  s_.last_goal_2d = d.kind == Decision::Kind::kGoal && d.planner == Decision::Planner::k2d;
   d.times_ms = std::move(times);
   return d;
 }

@@ -77,7 +77,10 @@ class Explorer {
   Decision Replan(int scan_id, const std::string& note) { return Decide(scan_id, {}, note); }
   // Forget a goal the robot reported it cannot reach; returns the next best decision
   // for the same map (or done when nothing is left).
-  Decision GoalUnreachable(const Vec2& goal_world);
+  // `why` (the robot's answer, say "no_path") is kept with it for the report.
+  Decision GoalUnreachable(const Vec2& goal_world, const std::string& why = "");
+  // Goals given up (unreachable, loops, stalls), with why, in order.
+  const std::vector<GivenUpGoal>& given_up() const { return s_.given_up; }
 
   const ExplorationPolygon& exploration_polygon() const { return s_.ep; }
   const OccupancyGrid& grid() const { return s_.grid; }
@@ -102,7 +105,11 @@ class Explorer {
   void UpdatePolygon(const Scan& scan, const SliceResult& slice, const Segments& segments,
                      std::string* note);
   void UpdateGrid(const SliceResult& slice);
-  Decision Decide(int scan_id, StageTimes times, const std::string& note);
+  // `after_scan`: the decision follows a new scan (the loop and stall guards count it).
+  Decision Decide(int scan_id, StageTimes times, const std::string& note,
+                  bool after_scan = false);
+  // How often a 2D goal near `goal_world` has been chosen, this time included.
+  int CountChoice(const Vec2& goal_world);
 
   PipelineOptions options_;
   Slice slice_;

@@ -45,6 +45,13 @@ RoomProgress::ClosedBecause ClosedBecauseOf(Nbv3dResult::Outcome o);
 // Called when a room is closed, before its model is released (for exports).
 using RoomDoneFn = std::function<void(const Room&, const VoxelModel&, const Nbv3dResult&)>;
 
+// A goal the explorer stopped pursuing, and why (the report lists them).
+struct GivenUpGoal {
+  Vec2 goal_world = Vec2::Zero();
+  int scan_id = 0;       // the last scan before it was given up
+  std::string why;       // "unreachable: <the robot's answer>", "loop: ...", "stall: ..."
+};
+
 struct ExplorerState {
   ExplorationPolygon ep;
   OccupancyGrid grid;
@@ -54,7 +61,14 @@ struct ExplorerState {
   ScanStore store;
   MeasurementPolygon last_polygon;
   std::vector<Vec2> visited;          // scan positions so far
-  std::vector<Vec2> unreachable;      // goals the robot could not reach
+  std::vector<Vec2> unreachable;      // goals given up (positions of given_up)
+  std::vector<GivenUpGoal> given_up;  // the same goals, with why
+  // Loop guard: 2D goals chosen so far and how often each spot was chosen.
+  std::vector<std::pair<Vec2, int>> goals_chosen;
+  // Stall guard: scans in a row on 2D goals, and the explored area before the first.
+  int stall_scans = 0;
+  double stall_start_area_m2 = 0.0;
+  bool last_goal_2d = false;          // the last decision was a 2D goal
   Vec2 robot_xy = Vec2::Zero();
   int active_room = -1;
   bool pending_3d_goal = false;       // the last decision was a 3D goal of active_room
@@ -66,6 +80,10 @@ struct ExplorerState {
       : ep(o.polygon), grid(o.grid), store(std::move(scans)) {}
   // Scan positions and goals that failed: where no candidate should be placed again.
   std::vector<Vec2> Spent() const;
+  void GiveUp(const Vec2& goal_world, int scan_id, std::string why) {
+    unreachable.push_back(goal_world);
+    given_up.push_back({goal_world, scan_id, std::move(why)});
+  }
 };
 
 // The explored map's extent (the 2D grid's) from the floor to above the walls.

@@ -24,6 +24,12 @@ void ExploreOptions::Validate() const {
                 "must be in [1, 100000]");
   RequireOption(max_scans_per_room >= 1 && max_scans_per_room <= 1000,
                 "explore.max_scans_per_room", "must be in [1, 1000]");
+  RequireOption(max_goal_repeats >= 1 && max_goal_repeats <= 100, "explore.max_goal_repeats",
+                "must be in [1, 100]");
+  RequireOption(stall_scans >= 0 && stall_scans <= 10000, "explore.stall_scans",
+                "must be in [0, 10000] (0 = off)");
+  RequireOption(stall_min_area_m2 >= 0.0 && stall_min_area_m2 <= 1e4,
+                "explore.stall_min_area_m2", "must be in [0, 10000] m^2");
 }
 
 void PipelineOptions::Validate() const {

@@ -39,12 +39,23 @@ struct ExploreOptions {
   // rooms mode: explore each detected room in 3D. Off, rooms are only detected (the
   // paper's own test of room detection, section 3, with "3D exploration disabled").
   bool rooms_in_3d = true;
+  // Loops: a 2D goal chosen this many times (within nbv2d.visited_radius_m of the same
+  // spot) while the robot never scanned there is given up, as an unreachable one is.
+  int max_goal_repeats = 3;
+  // Stalls: after this many scans in a row on 2D goals that together added less than
+  // stall_min_area_m2 to the explored area, the frontiers left are given up and the
+  // exploration ends done, naming them (0 = off).
+  int stall_scans = 12;
+  double stall_min_area_m2 = 0.5;
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("mode", mode);
     v("max_scans", max_scans);
     v("max_scans_per_room", max_scans_per_room);
     v("rooms_in_3d", rooms_in_3d);
+    v("max_goal_repeats", max_goal_repeats);
+    v("stall_scans", stall_scans);
+    v("stall_min_area_m2", stall_min_area_m2);
   }
   void Validate() const;
 };

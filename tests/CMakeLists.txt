@@ -33,7 +33,7 @@ roomex_test(roomex_pipeline_test
   SOURCES stages/synthetic.cc pipeline/explorer_test.cc
   DEPS roomex_pipeline)
 roomex_test(roomex_apps_test
-  SOURCES apps/explore_test.cc apps/process_test.cc apps/serve_test.cc apps/feed_test.cc apps/flags_test.cc
+  SOURCES apps/explore_test.cc apps/explore_end_test.cc apps/process_test.cc apps/serve_test.cc apps/feed_test.cc apps/flags_test.cc
   DEPS roomex_app)
 # The serve/feed tests start the program itself (kill -9 and restart a server).
 target_compile_definitions(roomex_apps_test PRIVATE ROOMEX_BINARY="$<TARGET_FILE:roomex>")

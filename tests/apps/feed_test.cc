@@ -37,7 +37,7 @@ TEST(FeedTest, StreamsAnExplorationToServeAndGetsTheSameDecisionsAndRunFolder) {
   so.listen = io::Endpoint{"127.0.0.1", 0};
   so.out_dir = TempPath("feed_served");
   fs::remove_all(so.out_dir);
-  so.config_path = kSrc + "/configs/default.yaml";
+  so.config_path = ReplayConfig();
   so.quiet = true;
   std::ostringstream server_log;
   Server server(so, server_log);
@@ -106,7 +106,7 @@ std::vector<std::string> ServeArgs(const std::string& out_dir, const std::string
                                    int pipeline_delay_ms = 300) {
   return {kBinary,    "serve",         "--listen", listen,
           "--out",    out_dir,         "--port-file", port_file,
-          "--config", kSrc + "/configs/default.yaml", "--max-queue", "2",
+          "--config", ReplayConfig(), "--max-queue", "2",
           "--pipeline-delay-ms", std::to_string(pipeline_delay_ms), "--no-scan-figures"};
 }
 

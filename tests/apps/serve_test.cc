@@ -61,7 +61,7 @@ ServeOptions Options(const std::string& name) {
   o.listen = io::Endpoint{"127.0.0.1", 0};
   o.out_dir = TempPath(name);
   fs::remove_all(o.out_dir);
-  o.config_path = kSrc + "/configs/default.yaml";
+  o.config_path = ReplayConfig();
   o.mode = ExploreMode::k2d;
   o.figure_per_scan = false;
   o.export_models = false;

@@ -57,6 +57,20 @@ inline double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// The pipeline config for drivers that replay CycledScans: the robot "never goes where
+// it is told" there, so the loop and stall guards (explore.max_goal_repeats,
+// explore.stall_scans) would rightly end the exploration; these tests are about the
+// server and want every scan processed.
+inline const std::string& ReplayConfig() {
+  static const std::string path = [] {
+    const std::string p = TempPath("replay_config.yaml");
+    std::ofstream(p) << "sensor: scanner360\nexplore:\n  max_goal_repeats: 100\n"
+                        "  stall_scans: 0\n";
+    return p;
+  }();
+  return path;
+}
+
 // The scans of a simulated exploration of data/worlds/two_rooms.yaml (4 scans), recorded
 // once per test process by `explore` itself.
 inline const std::string& TwoRoomsSequence() {

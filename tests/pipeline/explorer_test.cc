@@ -101,6 +101,93 @@ TEST(ExplorerTest, UnreachableGoalIsNotChosenAgain) {
   EXPECT_LT(replans, 50);
 }
 
+// Scans from where `driver(i)` puts the robot for scan i (whatever the goal) until the
+// explorer answers done or `max_scans` scans were taken; `*scans` counts the ones after
+// the first.
+template <typename Driver>
+Decision ScanUntilDone(Explorer* ex, const test::Walls& w, Driver driver, int max_scans,
+                       int* scans) {
+  Decision d;
+  for (*scans = 0; *scans < max_scans; ++*scans) {
+    d = ex->ProcessScan(ScanAt(w, driver(*scans), *scans));
+    if (d.kind == Decision::Kind::kExplorationDone) break;
+  }
+  return d;
+}
+
+// A faulty driver that never brings the robot to its goal (it scans where it stands):
+// the explorer would choose the same goal forever. The loop guard gives each spot up
+// after explore.max_goal_repeats choices, names it, and the exploration ends.
+TEST(ExplorerEndTest, AGoalNeverReachedIsGivenUpAfterItsRepeats) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  PipelineOptions o;
+  o.explore.mode = ExploreMode::k2d;
+  o.explore.stall_scans = 0;  // the loop guard alone
+  Explorer ex{o};
+  int scans = 0;
+  const Decision d = ScanUntilDone(&ex, w, [](int) { return Vec2(2.0, 2.0); }, 100, &scans);
+  EXPECT_EQ(d.kind, Decision::Kind::kExplorationDone);
+  ASSERT_FALSE(ex.given_up().empty());
+  for (const GivenUpGoal& g : ex.given_up())
+    EXPECT_EQ(g.why.rfind("loop: chosen 4 times", 0), 0u) << g.why;
+  // Each spot was tried max_goal_repeats times before it was given up.
+  EXPECT_LE(scans, static_cast<int>(ex.given_up().size()) * o.explore.max_goal_repeats + 1);
+}
+
+// A loop between two goals: the driver shuttles between two spots short of every goal
+// (say, a local planner that keeps turning back). The exploration ends all the same.
+TEST(ExplorerEndTest, ALoopBetweenTwoGoalsEnds) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  PipelineOptions o;
+  o.explore.mode = ExploreMode::k2d;
+  Explorer ex{o};
+  const Vec2 spots[2] = {{1.5, 2.0}, {2.5, 2.0}};
+  int scans = 0;
+  const Decision d = ScanUntilDone(&ex, w, [&](int i) { return spots[i % 2]; }, 100, &scans);
+  EXPECT_EQ(d.kind, Decision::Kind::kExplorationDone) << "still looping after 100 scans";
+  EXPECT_LT(scans, 40);
+  EXPECT_FALSE(ex.given_up().empty());
+}
+
+// A stall: scans on 2D goals that add nothing. With the loop guard out of the way, the
+// stall guard gives up the frontiers left after explore.stall_scans such scans.
+TEST(ExplorerEndTest, ScansThatAddNothingEndTheExplorationAsAStall) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  PipelineOptions o;
+  o.explore.mode = ExploreMode::k2d;
+  o.explore.max_goal_repeats = 100;
+  o.explore.stall_scans = 5;
+  Explorer ex{o};
+  int scans = 0;
+  const Decision d = ScanUntilDone(&ex, w, [](int) { return Vec2(2.0, 2.0); }, 100, &scans);
+  EXPECT_EQ(d.kind, Decision::Kind::kExplorationDone);
+  EXPECT_EQ(scans, 5) << "the first scan, then five that added nothing";
+  ASSERT_FALSE(ex.given_up().empty());
+  EXPECT_EQ(ex.given_up().front().why.rfind("stall: 5 scans", 0), 0u) << ex.given_up().front().why;
+  EXPECT_NE(d.note.find("given up"), std::string::npos) << d.note;
+}
+
+// A robot that does reach its goals is never stopped by either guard.
+TEST(ExplorerEndTest, AnExplorationThatProgressesGivesNothingUp) {
+  const test::Walls w = test::TwoRoomsWithDoor(1.5, 2.5);
+  PipelineOptions o;
+  o.explore.mode = ExploreMode::k2d;
+  o.explore.max_goal_repeats = 1;
+  o.explore.stall_scans = 1;
+  o.explore.stall_min_area_m2 = 0.5;
+  Explorer ex{o};
+  Vec2 at(2.0, 2.0);
+  Decision d;
+  for (int scans = 0; scans < 10; ++scans) {
+    d = ex.ProcessScan(ScanAt(w, at, scans));
+    if (d.kind == Decision::Kind::kExplorationDone) break;
+    at = d.goal.xy();
+  }
+  EXPECT_EQ(d.kind, Decision::Kind::kExplorationDone);
+  EXPECT_NEAR(ex.exploration_polygon().AreaM2(), 36.0, 0.7);
+  EXPECT_TRUE(ex.given_up().empty()) << ex.given_up().front().why;
+}
+
 // The run folder keeps each scan once (scans/*.pcd); the store then holds poses only and
 // reads points back through the loader, writing nothing of its own.
 TEST(ScanStoreTest, AStoreWithALoaderKeepsPosesOnlyAndReadsPointsBack) {

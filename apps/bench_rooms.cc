@@ -263,6 +263,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
     det.push_back({{"label", m.label},
                    {"id", r.id},
                    {"detected_at_scan", r.detected_at_scan},
+                   {"found_by", ToString(r.source)},
                    {"polygon_area_m2", r.area_m2},
                    {"free_area_m2", m.area_px * px_m2},
                    {"gt_match", m.match},

@@ -47,7 +47,8 @@ class RoomsMode : public ModePolicy {
       return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop));
     };
     Room room;
-    while (st.room_detector.Detect(s->walls.lines(), s->rooms, &room, explored_inside)) {
+    while (st.room_detector.DetectNear(s->walls.lines(), s->rooms, s->robot_xy, &room,
+                                       explored_inside)) {
       room.id = static_cast<int>(s->rooms.size());
       room.detected_at_scan = scan_id;
       s->rooms.push_back(room);
@@ -55,7 +56,8 @@ class RoomsMode : public ModePolicy {
       found->push_back(room);
     }
     // Where Algorithm 1 cannot close a room: closed regions of the explored grid.
-    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/true))
+    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/true,
+                                             st.grid_room_detector.WindowAround(s->robot_xy)))
       Add(std::move(r), scan_id, s, found);
     return true;
   }

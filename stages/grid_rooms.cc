@@ -52,6 +52,14 @@ void GridRoomsOptions::Validate() const {
                 "must be in (0, 1]");
   RequireOption(simplify_cells >= 0.0 && simplify_cells <= 10.0, "grid_rooms.simplify_cells",
                 "must be in [0, 10]");
+  RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
+                "must be in [0, 10000] m (0 = the whole grid)");
+}
+
+Eigen::AlignedBox2d GridRoomDetector::WindowAround(const Vec2& robot_world) const {
+  if (options_.window_m <= 0.0) return Eigen::AlignedBox2d();
+  return Eigen::AlignedBox2d(robot_world - Vec2::Constant(options_.window_m),
+                             robot_world + Vec2::Constant(options_.window_m));
 }
 
 GridRoomDetector::GridRoomDetector(const GridRoomsOptions& options, const RoomsOptions& rooms)
@@ -60,13 +68,26 @@ GridRoomDetector::GridRoomDetector(const GridRoomsOptions& options, const RoomsO
 }
 
 std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::vector<Room>& known,
-                                        bool closed_only) const {
+                                        bool closed_only,
+                                        const Eigen::AlignedBox2d& window_world) const {
   std::vector<Room> out;
-  const int w = grid.width(), h = grid.height();
-  if (!options_.enabled || w < 3 || h < 3) return out;
+  if (!options_.enabled || grid.width() < 3 || grid.height() < 3) return out;
   const double res = grid.resolution_m();
   const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
   const double min_area = options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
+  // The cells looked at: the window's (clipped to the grid) or all of them. Images below
+  // are of the window; (x0, y0) is its first cell.
+  int x0 = 0, y0 = 0, w = grid.width(), h = grid.height();
+  const bool windowed = !window_world.isEmpty();
+  if (windowed) {
+    const CellIndex lo = grid.ToCell(window_world.min()), hi = grid.ToCell(window_world.max());
+    x0 = std::clamp(lo.ix, 0, grid.width());
+    y0 = std::clamp(lo.iy, 0, grid.height());
+    w = std::clamp(hi.ix + 1, 0, grid.width()) - x0;
+    h = std::clamp(hi.iy + 1, 0, grid.height()) - y0;
+    if (w < 3 || h < 3) return out;
+  }
+  const Vec2 origin = grid.origin_world() + res * Vec2(x0, y0);  // of the window's cell (0, 0)
 
   cv::Mat1b free_mask(h, w, static_cast<unsigned char>(0));
   // Unknown: neither explored nor a measured obstacle (the wall cells of a scan lie on
@@ -74,17 +95,19 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   cv::Mat1b unexplored(h, w, static_cast<unsigned char>(0));
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const CellIndex c{x, y};
+      const CellIndex c{x0 + x, y0 + y};
       const bool explored = grid.Explored(c);
       unexplored(y, x) = explored || grid.Occupied(c) ? 0 : 1;
       free_mask(y, x) = explored && !grid.Occupied(c) ? 255 : 0;
     }
-  // Cells of the known rooms.
+  // Cells of the known rooms (those reaching into the window).
+  const Eigen::AlignedBox2d image_box(origin, origin + res * Vec2(w, h));
   cv::Mat1b known_mask(h, w, static_cast<unsigned char>(0));
   for (const Room& r : known) {
+    if (!r.bbox.isEmpty() && !r.bbox.intersects(image_box)) continue;
     std::vector<cv::Point> pts;
     for (const Vec2& v : r.polygon) {
-      const Vec2 p = (v - grid.origin_world()) / res;
+      const Vec2 p = (v - origin) / res;
       pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
     }
     if (pts.size() >= 3) cv::fillPoly(known_mask, std::vector<std::vector<cv::Point>>{pts}, 1);
@@ -132,7 +155,8 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
       if (!open[l])
         for (int k = 0; k < 4; ++k) {
           const int nx = x + dx[k], ny = y + dy[k];
-          if (nx < 0 || ny < 0 || nx >= w || ny >= h || unexplored(ny, nx)) {  // a frontier
+          // A frontier: unexplored space, or the edge of the grid or of the window.
+          if (nx < 0 || ny < 0 || nx >= w || ny >= h || unexplored(ny, nx)) {
             open[l] = 1;
             break;
           }
@@ -157,8 +181,9 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     cv::approxPolyDP(*largest, simple, options_.simplify_cells, true);
     if (simple.size() < 3) continue;
     Room room;
+    room.source = closed_only ? Room::Source::kGridClosed : Room::Source::kGridFinal;
     for (const cv::Point& p : simple)
-      room.polygon.push_back(grid.origin_world() + res * Vec2(p.x + 0.5, p.y + 0.5));
+      room.polygon.push_back(origin + res * Vec2(p.x + 0.5, p.y + 0.5));
     if (SignedArea(room.polygon) < 0) std::reverse(room.polygon.begin(), room.polygon.end());
     room.area_m2 = std::abs(SignedArea(room.polygon));
     if (room.area_m2 < min_area || !IsSimple(room.polygon)) continue;

@@ -30,6 +30,11 @@ struct GridRoomsOptions {
   double min_area_m2 = 0.0;        // smallest new room; 0 = A_min
   double min_new_fraction = 0.6;   // of a region's cells outside the known rooms
   double simplify_cells = 1.5;     // outline simplification tolerance, in cells
+  // Online, only the grid within this distance of the robot (in x and in y) is looked
+  // at, so that the cost per scan does not grow with the building; a region cut by the
+  // window's edge counts as open (it waits for a later scan or the final pass, which
+  // looks at the whole grid). 0 = the whole grid every time.
+  double window_m = 15.0;
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("enabled", enabled);
@@ -37,6 +42,7 @@ struct GridRoomsOptions {
     v("min_area_m2", min_area_m2);
     v("min_new_fraction", min_new_fraction);
     v("simplify_cells", simplify_cells);
+    v("window_m", window_m);
   }
   void Validate() const;           // throws std::invalid_argument naming the field
 };
@@ -48,7 +54,15 @@ class GridRoomDetector {
   // New rooms (polygon, area, bbox, cuboid; no id) in the explored grid that the `known`
   // rooms do not cover. `closed_only`: only regions that touch no unexplored cell.
   std::vector<Room> Run(const OccupancyGrid& grid, const std::vector<Room>& known,
-                        bool closed_only) const;
+                        bool closed_only) const {
+    return Run(grid, known, closed_only, Eigen::AlignedBox2d());
+  }
+  // The same within `window_world` of the grid (empty: all of it); a region that
+  // reaches the window's edge is open.
+  std::vector<Room> Run(const OccupancyGrid& grid, const std::vector<Room>& known,
+                        bool closed_only, const Eigen::AlignedBox2d& window_world) const;
+  // The online window around `robot_world` (empty when window_m is 0).
+  Eigen::AlignedBox2d WindowAround(const Vec2& robot_world) const;
 
  private:
   GridRoomsOptions options_;

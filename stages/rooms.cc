@@ -46,6 +46,7 @@ void RoomsOptions::Validate() const {
       "must be in [0, 1]");
   req(max_known_overlap > 0.0 && max_known_overlap <= 1.0, "max_known_overlap",
       "must be in (0, 1]");
+  req(window_m >= 0.0 && window_m <= 1e4, "window_m", "must be in [0, 10000] m (0 = all)");
 }
 
 double IntersectionAreaM2(const Ring2& a, const Ring2& b) {
@@ -58,6 +59,15 @@ double IntersectionAreaM2(const Ring2& a, const Ring2& b) {
     for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) area += CGAL::to_double(h->area());
   }
   return area;
+}
+
+const char* ToString(Room::Source s) {
+  switch (s) {
+    case Room::Source::kWallLoop: return "wall_loop";
+    case Room::Source::kGridClosed: return "grid_closed";
+    case Room::Source::kGridFinal: return "grid_final";
+  }
+  return "wall_loop";
 }
 
 RoomDetector::RoomDetector(const RoomsOptions& options) : options_(options) {
@@ -250,6 +260,31 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     }
   }
   return false;
+}
+
+bool RoomDetector::DetectNear(const std::vector<Segment2>& A, const std::vector<Room>& known,
+                              const Vec2& center_world, Room* room,
+                              const LoopFilter& accept) const {
+  if (options_.window_m <= 0.0) return Detect(A, known, room, accept);
+  const Eigen::AlignedBox2d window(center_world - Vec2::Constant(options_.window_m),
+                                   center_world + Vec2::Constant(options_.window_m));
+  std::vector<Segment2> local;
+  std::vector<int> index_in_A;
+  Eigen::AlignedBox2d reach;  // of the local lines: any loop of them lies inside it
+  for (int i = 0; i < static_cast<int>(A.size()); ++i) {
+    Eigen::AlignedBox2d box(A[i].a);
+    box.extend(A[i].b);
+    if (!box.intersects(window)) continue;
+    local.push_back(A[i]);
+    index_in_A.push_back(i);
+    reach.extend(box);
+  }
+  std::vector<Room> known_near;
+  for (const Room& k : known)
+    if (k.bbox.intersects(reach)) known_near.push_back(k);
+  if (!Detect(local, known_near, room, accept)) return false;
+  for (int& l : room->lines) l = index_in_A[l];
+  return true;
 }
 
 void WallMap::Add(const Segment2& l) {

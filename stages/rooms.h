@@ -21,6 +21,10 @@ struct RoomsOptions {
   double join_m = 0.35;          // ends closer than this touch (corner or T-junction)
   double split_m = 0.35;         // a line ending this close to another's middle splits it
   double min_explored_fraction = 0.5;  // of a room's area inside the exploration polygon
+  // Online, Algorithm 1 looks at the lines and known rooms within this distance of the
+  // robot (in x and in y), so that its cost does not grow with the building; larger
+  // rooms are left to the grid detector. 0 = all of A.
+  double window_m = 15.0;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -35,12 +39,17 @@ struct RoomsOptions {
     v("join_m", join_m);
     v("split_m", split_m);
     v("min_explored_fraction", min_explored_fraction);
+    v("window_m", window_m);
   }
   void Validate() const;
 };
 
 struct Room {
+  // Which detector found it: Algorithm 1's closed loop of wall lines, a closed region of
+  // the explored grid (stages/grid_rooms.h) online, or a region of the final pass.
+  enum class Source { kWallLoop, kGridClosed, kGridFinal };
   int id = -1;
+  Source source = Source::kWallLoop;
   Ring2 polygon;                 // vertices in order (counter-clockwise)
   double area_m2 = 0.0;
   Eigen::AlignedBox2d bbox;      // of the polygon
@@ -62,12 +71,18 @@ class RoomDetector {
   using LoopFilter = std::function<bool(const Ring2& polygon)>;
   bool Detect(const std::vector<Segment2>& A, const std::vector<Room>& known, Room* room,
               const LoopFilter& accept = nullptr) const;
+  // Detect on the lines of A and the known rooms whose boxes reach within window_m of
+  // `center_world` (the robot). Room::lines index into A as with Detect.
+  bool DetectNear(const std::vector<Segment2>& A, const std::vector<Room>& known,
+                  const Vec2& center_world, Room* room, const LoopFilter& accept = nullptr) const;
   // Detect repeatedly until no new room is found (offline use and tests).
   std::vector<Room> DetectAll(const std::vector<Segment2>& A) const;
 
  private:
   RoomsOptions options_;
 };
+
+const char* ToString(Room::Source s);  // "wall_loop", "grid_closed", "grid_final"
 
 // The set A of the paper: every real high-band wall edge seen so far, in the world frame.
 // The same wall seen from several scans is kept once: a new line that lies on an existing

@@ -254,6 +254,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
                      {"vertices", verts},
                      {"area_m2", room.area_m2},
                      {"detected_at_scan", room.detected_at_scan},
+                     {"found_by", ToString(room.source)},
                      {"bbox_min", XyJson(room.bbox.min())},
                      {"bbox_max", XyJson(room.bbox.max())},
                      {"cuboid_height_m", room.cuboid.max().z()}});

@@ -68,14 +68,17 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
   for (std::size_t i = 0; i < f.rooms.size(); ++i) {
     const Room& r = f.rooms[i];
     const int hue = static_cast<int>(std::fmod(r.id * 137.508, 360.0));
+    // Rooms of the grid detector have a dashed outline (Algorithm 1's a solid one).
+    const bool from_grid = r.source != Room::Source::kWallLoop;
     os << "<path d=\"" << c.Path(r.polygon) << "\" fill=\"hsl(" << hue
-       << ",70%,60%)\" fill-opacity=\"0.55\" stroke=\"hsl(" << hue << ",70%,35%)\" stroke-width=\"2\"/>\n";
+       << ",70%,60%)\" fill-opacity=\"0.55\" stroke=\"hsl(" << hue << ",70%,35%)\" stroke-width=\"2\""
+       << (from_grid ? " stroke-dasharray=\"8 4\"" : "") << "/>\n";
     Vec2 centroid = Vec2::Zero();
     for (const Vec2& v : r.polygon) centroid += v;
     centroid /= std::max<std::size_t>(1, r.polygon.size());
     os << "<text x=\"" << c.X(centroid.x()) << "\" y=\"" << c.Y(centroid.y())
        << "\" font-size=\"16\" text-anchor=\"middle\" font-family=\"sans-serif\">room " << r.id
-       << "</text>\n";
+       << (from_grid ? " (grid)" : "") << "</text>\n";
   }
   os << "<g stroke-width=\"1.5\" stroke-linecap=\"round\">\n";
   for (const auto& [s, kind] : f.boundary)

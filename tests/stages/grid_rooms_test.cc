@@ -72,5 +72,22 @@ TEST(GridRoomsTest, AWideOpeningJoinsTheSpacesIntoOneRoom) {
   EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 1u);
 }
 
+// Online, only a window around the robot is looked at: a room wholly inside it is found;
+// one the window cuts counts as open and waits (the final pass sees the whole grid).
+TEST(GridRoomsTest, AWindowFindsTheRoomsInsideItAndTreatsCutOnesAsOpen) {
+  const OccupancyGrid g = TwoRoomsGrid();
+  const GridRoomDetector d = Detector();
+  // x in [-1, 6.5]: the left room whole, the right one cut at x = 6.5.
+  const Eigen::AlignedBox2d window(Vec2(-1.0, -1.0), Vec2(6.5, 5.0));
+  const std::vector<Room> online = d.Run(g, {}, /*closed_only=*/true, window);
+  ASSERT_EQ(online.size(), 1u);
+  EXPECT_TRUE(PointInRing(online[0].polygon, {2.5, 2.0}));
+  EXPECT_NEAR(online[0].area_m2, 20.0, 1.5);
+  EXPECT_EQ(d.Run(g, {}, /*closed_only=*/true).size(), 2u) << "no window: both rooms";
+  // The window around a robot, by grid_rooms.window_m.
+  const Eigen::AlignedBox2d around = d.WindowAround({2.5, 2.0});
+  EXPECT_NEAR(around.min().x(), 2.5 - GridRoomsOptions{}.window_m, 1e-9);
+}
+
 }  // namespace
 }  // namespace roomex

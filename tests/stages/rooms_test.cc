@@ -154,5 +154,29 @@ TEST(RoomsTest, RejectsBadOptions) {
   EXPECT_THROW(RoomDetector{o}, std::invalid_argument);
 }
 
+// Online, Algorithm 1 looks only near the robot: a room 100 m away is not searched (its
+// cost is not paid), one around the robot is found with its lines indexed into all of A.
+TEST(RoomsTest, DetectNearLooksOnlyWithinItsWindowAndIndexesIntoA) {
+  const std::vector<Segment2> far = RoomLines(100, 0, 106, 4);
+  const std::vector<Segment2> A = Concat(far, RoomLines(0, 0, 6, 4));
+  RoomsOptions o;
+  o.window_m = 15.0;
+  const RoomDetector detector(o);
+  Room room;
+  ASSERT_TRUE(detector.DetectNear(A, {}, {3.0, 2.0}, &room));
+  EXPECT_NEAR(room.area_m2, 24.0, 0.1);
+  EXPECT_LT(room.bbox.max().x(), 7.0) << "the room around the robot";
+  ASSERT_EQ(room.lines.size(), 4u);
+  for (int l : room.lines) EXPECT_GE(l, static_cast<int>(far.size())) << "an index into A";
+  // With it known, nothing else lies within the window; the whole of A has the far room.
+  Room other;
+  EXPECT_FALSE(detector.DetectNear(A, {room}, {3.0, 2.0}, &other));
+  EXPECT_TRUE(detector.Detect(A, {room}, &other));
+  EXPECT_GT(other.bbox.min().x(), 99.0);
+  // window_m 0 is all of A.
+  o.window_m = 0.0;
+  EXPECT_TRUE(RoomDetector(o).DetectNear(A, {room}, {3.0, 2.0}, &other));
+}
+
 }  // namespace
 }  // namespace roomex

@@ -29,6 +29,7 @@ struct RoomProgress {
   Status status = Status::kPending;
   int scans_3d = 0;               // scans taken on its 3D goals
   int replans_3d = 0;             // 3D goals given up because the robot could not reach them
+  int entry_attempts = 0;         // goals issued to enter it (room_entry.max_attempts at most)
   int scans_integrated = 0;       // scans whose rays built its model
   int unseen_at_start = -1;       // U when its model was built
   int unseen_at_end = -1;         // U when it was closed

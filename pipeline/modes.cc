@@ -42,6 +42,10 @@ class RoomsMode : public ModePolicy {
   bool DetectRooms(const ModeStages& st, const SliceResult& slice, int scan_id,
                    ExplorerState* s, std::vector<Room>* found) const override {
     for (const LineSegment& l : st.vectorize.Run(slice.room_band).lines) s->walls.Add(l.seg);
+    std::vector<Vec2> wall_points;
+    for (int k = 0; k < slice.room_band.size(); ++k)
+      if (slice.room_band.Valid(k)) wall_points.push_back(slice.room_band.PointWorld(k));
+    s->grid.MarkWalls(wall_points);
     const double min_fraction = st.options.rooms.min_explored_fraction;
     auto explored_inside = [s, min_fraction](const Ring2& loop) {
       return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop));
@@ -115,14 +119,18 @@ class RoomsMode : public ModePolicy {
     if (!st.options.explore.rooms_in_3d) return false;
     for (std::size_t r = 0; r < s->rooms.size(); ++r) {
       if (s->progress[r].status != RoomProgress::Status::kPending) continue;
+      const bool tried_enough =
+          s->progress[r].entry_attempts >= st.options.room_entry.max_attempts;
       const std::optional<Vec2> spot =
-          st.room_entry.Run(s->rooms[r], s->grid, distances, s->unreachable);
+          tried_enough ? std::nullopt
+                       : st.room_entry.Run(s->rooms[r], s->grid, distances, s->unreachable);
       if (!spot) {
         s->progress[r].status = RoomProgress::Status::kUnreachable;
         s->progress[r].closed_because = RoomProgress::ClosedBecause::kCannotEnter;
         d->note += "room " + std::to_string(r) + " cannot be entered; ";
         continue;
       }
+      ++s->progress[r].entry_attempts;
       d->kind = Decision::Kind::kGoal;
       d->goal = Pose2{spot->x(), spot->y(),
                       std::atan2(spot->y() - s->robot_xy.y(), spot->x() - s->robot_xy.x())};

@@ -195,6 +195,17 @@ void OccupancyGrid::MarkOccupied(const std::vector<Vec2>& points) {
   traversable_.clear();
 }
 
+void OccupancyGrid::MarkWalls(const std::vector<Vec2>& points) {
+  // The grid does not grow for them (a wall beyond the explored map means nothing yet,
+  // and the planner's layers stay valid).
+  for (const auto& p : points)
+    if (Inside(ToCell(p))) SetFlag(ToCell(p), kWall);
+}
+
+bool OccupancyGrid::Wall(const CellIndex& c) const {
+  return Inside(c) && (flags_[Index(c)] & kWall);
+}
+
 void OccupancyGrid::UpdateTraversable(bool require_explored) {
   const int w = width_, h = height_;
   const std::size_t cells = static_cast<std::size_t>(w) * h;

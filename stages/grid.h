@@ -42,12 +42,16 @@ struct CellIndex {
 
 class OccupancyGrid {
  public:
-  enum Flag : std::uint8_t { kExplored = 1, kOccupied = 2 };
+  // kWall: a return of the high room band fell in it (a wall, not furniture), for the
+  // room segmentation (stages/grid_rooms.h); planning ignores it.
+  enum Flag : std::uint8_t { kExplored = 1, kOccupied = 2, kWall = 4 };
   explicit OccupancyGrid(const GridOptions& options);
 
   // Marks the inside of `ring` explored (even-odd over the given rings).
   void MarkExplored(const std::vector<Ring2>& rings);
   void MarkOccupied(const std::vector<Vec2>& points_world);
+  // Marks the cells of high-band returns kWall; points outside the grid are skipped.
+  void MarkWalls(const std::vector<Vec2>& points_world);
   // Sets a rectangle of cells directly (simulation ground truth, tests).
   void Resize(const Vec2& min_world, const Vec2& max_world);
   void SetFlag(const CellIndex& c, std::uint8_t flag);
@@ -59,6 +63,7 @@ class OccupancyGrid {
   bool Inside(const CellIndex& c) const;
   bool Occupied(const CellIndex& c) const;
   bool Explored(const CellIndex& c) const;
+  bool Wall(const CellIndex& c) const;
   double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
   // Clearance a traversable cell needs: the robot radius less the tolerance.
   double RequiredClearanceM() const;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <map>
 
 #include "stages/polygon.h"
 #include "stages/ring.h"
@@ -41,6 +42,148 @@ bool IsSimple(const Ring2& r) {
   return true;
 }
 
+// A simple counter-clockwise ring around the largest blob of `region` (cells of edge
+// `res`, cell (0, 0)'s corner at `corner`), or empty. One-cell spurs and necks (a strip
+// of explored cells along a wall, two blobs touching at a corner) would make the outline
+// touch itself: the region is opened first, and the simplification grows until the ring
+// is simple.
+Ring2 Outline(const cv::Mat1b& region, const Vec2& corner, double res, double simplify_cells) {
+  cv::Mat1b opened;
+  cv::morphologyEx(region, opened, cv::MORPH_OPEN,
+                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(opened, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  if (contours.empty()) return {};
+  const auto largest = std::max_element(
+      contours.begin(), contours.end(),
+      [](const auto& a, const auto& b) { return cv::contourArea(a) < cv::contourArea(b); });
+  for (double eps = std::max(simplify_cells, 0.5); eps <= 8.0; eps *= 2.0) {
+    std::vector<cv::Point> simple;
+    cv::approxPolyDP(*largest, simple, eps, true);
+    if (simple.size() < 3) return {};
+    Ring2 ring;
+    for (const cv::Point& p : simple) ring.push_back(corner + res * Vec2(p.x + 0.5, p.y + 0.5));
+    if (SignedArea(ring) < 0) std::reverse(ring.begin(), ring.end());
+    if (IsSimple(ring)) return ring;
+  }
+  return {};
+}
+
+// Union-find over cell indices, with each set's highest clearance and size.
+struct Basins {
+  std::vector<int> parent, size;
+  std::vector<float> peak;
+  int Find(int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void Merge(int from, int into) {
+    parent[from] = into;
+    size[into] += size[from];
+    peak[into] = std::max(peak[into], peak[from]);
+  }
+};
+
+// 2-3. A watershed of the clearance: the free cells, from the highest clearance down,
+// each join the basin of a neighbour already flooded. Where basins meet at a saddle s,
+// they stay two rooms when the lower peak p is a room's: p above half a doorway and s
+// below it (a door, or any passage narrower than one), or p at least min_prominence
+// above s (two rooms joined by an opening wider than a door: a room's clearance peaks at
+// its middle and falls towards the opening). Otherwise the lower basin joins the
+// higher. Basins smaller than min_cells then join the neighbour they share the longest
+// border with. Labels: 1..n-1, 0 outside the free cells; returns n.
+int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half_cells,
+              float prominence_cells, int min_cells, cv::Mat1i* labels) {
+  const int w = dist.cols, h = dist.rows, n = w * h;
+  // Cells by clearance, highest first (a counting sort on quarter cells).
+  float max_d = 0.0f;
+  for (int i = 0; i < n; ++i) max_d = std::max(max_d, dist(i / w, i % w));
+  const int buckets = static_cast<int>(max_d * 4.0f) + 1;
+  auto key = [&](int i) { return buckets - 1 - static_cast<int>(dist(i / w, i % w) * 4.0f); };
+  std::vector<int> start(buckets + 1, 0);
+  for (int i = 0; i < n; ++i)
+    if (free_mask(i / w, i % w)) ++start[key(i) + 1];
+  for (int k = 0; k < buckets; ++k) start[k + 1] += start[k];
+  std::vector<int> order(start[buckets]);
+  for (int i = 0; i < n; ++i)
+    if (free_mask(i / w, i % w)) order[start[key(i)]++] = i;
+
+  Basins b{std::vector<int>(n, -1), std::vector<int>(n, 0), std::vector<float>(n, 0.0f)};
+  auto is_room = [&](float peak, float saddle) {
+    return peak > door_half_cells &&
+           (saddle <= door_half_cells || (prominence_cells > 0 && peak - saddle >= prominence_cells));
+  };
+  const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+  for (int i : order) {
+    const int x = i % w, y = i / w;
+    const float d = dist(y, x);
+    int roots[4], k_roots = 0;
+    int main = -1;  // the basin of the highest flooded neighbour: the cell's own
+    float main_d = -1.0f;
+    for (int k = 0; k < 4; ++k) {
+      const int nx = x + dx[k], ny = y + dy[k];
+      if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+      const int j = ny * w + nx;
+      if (b.parent[j] < 0) continue;
+      const int r = b.Find(j);
+      if (std::find(roots, roots + k_roots, r) == roots + k_roots) roots[k_roots++] = r;
+      if (dist(ny, nx) > main_d) main_d = dist(ny, nx), main = r;
+    }
+    if (k_roots == 0) {  // a new peak
+      b.parent[i] = i;
+      b.size[i] = 1;
+      b.peak[i] = d;
+      continue;
+    }
+    // Basins meeting here: the lower peak of each pair decides whether they are two rooms.
+    for (int k = 0; k < k_roots; ++k)
+      if (roots[k] != main && !is_room(std::min(b.peak[roots[k]], b.peak[main]), d))
+        b.Merge(roots[k], main);
+    b.parent[i] = main;
+    ++b.size[main];
+  }
+
+  // Small basins join the neighbour they share the longest border with (smallest first,
+  // until none is left or a basin has no neighbour).
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::map<int, std::map<int, int>> border;  // small root -> neighbour root -> cells
+    for (int i : order) {
+      const int r = b.Find(i);
+      if (b.size[r] >= min_cells) continue;
+      const int x = i % w, y = i / w;
+      for (int k = 0; k < 4; ++k) {
+        const int nx = x + dx[k], ny = y + dy[k];
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h || b.parent[ny * w + nx] < 0) continue;
+        const int q = b.Find(ny * w + nx);
+        if (q != r) ++border[r][q];
+      }
+    }
+    std::vector<std::pair<int, int>> small;  // (size, root)
+    for (const auto& [r, nbrs] : border) small.emplace_back(b.size[r], r);
+    std::sort(small.begin(), small.end());
+    for (const auto& [sz, r] : small) {
+      if (b.Find(r) != r || b.size[r] >= min_cells) continue;
+      int best = -1, best_len = 0;
+      for (const auto& [q, len] : border[r])
+        if (len > best_len && b.Find(q) != r) best = b.Find(q), best_len = len;
+      if (best < 0) continue;
+      b.Merge(r, best);
+      changed = true;
+    }
+  }
+
+  labels->create(h, w);
+  labels->setTo(0);
+  std::map<int, int> id;  // root -> label
+  for (int i : order) {
+    const int r = b.Find(i);
+    const auto it = id.emplace(r, static_cast<int>(id.size()) + 1).first;
+    (*labels)(i / w, i % w) = it->second;
+  }
+  return static_cast<int>(id.size()) + 1;
+}
+
 }  // namespace
 
 void GridRoomsOptions::Validate() const {
@@ -52,6 +195,8 @@ void GridRoomsOptions::Validate() const {
                 "must be in (0, 1]");
   RequireOption(simplify_cells >= 0.0 && simplify_cells <= 10.0, "grid_rooms.simplify_cells",
                 "must be in [0, 10]");
+  RequireOption(min_prominence_m >= 0.0 && min_prominence_m <= 10.0, "grid_rooms.min_prominence_m",
+                "must be in [0, 10] m (0 = doors only)");
   RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
                 "must be in [0, 10000] m (0 = the whole grid)");
 }
@@ -97,8 +242,10 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     for (int x = 0; x < w; ++x) {
       const CellIndex c{x0 + x, y0 + y};
       const bool explored = grid.Explored(c);
-      unexplored(y, x) = explored || grid.Occupied(c) ? 0 : 1;
-      free_mask(y, x) = explored && !grid.Occupied(c) ? 255 : 0;
+      const bool occupied = grid.Occupied(c);
+      unexplored(y, x) = explored || occupied || grid.Wall(c) ? 0 : 1;
+      const bool bound = options_.walls_only ? grid.Wall(c) : occupied;
+      free_mask(y, x) = explored && !bound ? 255 : 0;
     }
   // Cells of the known rooms (those reaching into the window).
   const Eigen::AlignedBox2d image_box(origin, origin + res * Vec2(w, h));
@@ -113,33 +260,15 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     if (pts.size() >= 3) cv::fillPoly(known_mask, std::vector<std::vector<cv::Point>>{pts}, 1);
   }
 
-  // 1-2. Distance to the nearest non-free cell; cores farther than half a doorway.
+  // 1. Distance of every free cell to the nearest non-free one.
   cv::Mat1f dist;
   cv::distanceTransform(free_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  const float core_cells = static_cast<float>(0.5 * door_m / res);
-  cv::Mat1b cores = dist > core_cells;
   cv::Mat1i labels;
-  const int n_cores = cv::connectedComponents(cores, labels, 8, CV_32S);
+  const int n_cores = Watershed(dist, free_mask, static_cast<float>(0.5 * door_m / res),
+                                static_cast<float>(options_.min_prominence_m / res),
+                                static_cast<int>(std::ceil(min_area / (res * res))), &labels);
   if (n_cores <= 1) return out;
-
-  // 3. The wavefront: every free cell joins the core it is reached from first.
-  std::deque<std::pair<int, int>> queue;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (labels(y, x) > 0) queue.emplace_back(x, y);
-      else labels(y, x) = 0;
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
-  while (!queue.empty()) {
-    const auto [x, y] = queue.front();
-    queue.pop_front();
-    for (int k = 0; k < 4; ++k) {
-      const int nx = x + dx[k], ny = y + dy[k];
-      if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-      if (labels(ny, nx) != 0 || free_mask(ny, nx) == 0) continue;
-      labels(ny, nx) = labels(y, x);
-      queue.emplace_back(nx, ny);
-    }
-  }
 
   // 4. Per region: its cells, those outside the known rooms, and whether it is closed.
   std::vector<int> cells(n_cores, 0), new_cells(n_cores, 0);
@@ -171,22 +300,12 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     // outline); the outer contour closes the holes furniture leaves inside a room.
     const cv::Rect roi = (box[l] + cv::Size(2, 2) - cv::Point(1, 1)) & cv::Rect(0, 0, w, h);
     cv::Mat1b region = (labels(roi) == l) & (known_mask(roi) == 0);
-    std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(region, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, roi.tl());
-    if (contours.empty()) continue;
-    const auto largest = std::max_element(
-        contours.begin(), contours.end(),
-        [](const auto& a, const auto& b) { return cv::contourArea(a) < cv::contourArea(b); });
-    std::vector<cv::Point> simple;
-    cv::approxPolyDP(*largest, simple, options_.simplify_cells, true);
-    if (simple.size() < 3) continue;
     Room room;
     room.source = closed_only ? Room::Source::kGridClosed : Room::Source::kGridFinal;
-    for (const cv::Point& p : simple)
-      room.polygon.push_back(origin + res * Vec2(p.x + 0.5, p.y + 0.5));
-    if (SignedArea(room.polygon) < 0) std::reverse(room.polygon.begin(), room.polygon.end());
+    room.polygon = Outline(region, origin + res * Vec2(roi.x, roi.y), res, options_.simplify_cells);
+    if (room.polygon.empty()) continue;
     room.area_m2 = std::abs(SignedArea(room.polygon));
-    if (room.area_m2 < min_area || !IsSimple(room.polygon)) continue;
+    if (room.area_m2 < min_area) continue;
     for (const Vec2& v : room.polygon) room.bbox.extend(v);
     room.cuboid = Eigen::AlignedBox3d(
         Eigen::Vector3d(room.bbox.min().x(), room.bbox.min().y(), 0.0),

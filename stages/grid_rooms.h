@@ -1,19 +1,25 @@
 // The second room detector, on the explored occupancy grid, for the rooms Algorithm 1
 // (stages/rooms.h) cannot close: open cubicles, walls hidden behind tall furniture,
-// ragged scan-derived walls, doorways wider than its λ. It is the distance-transform
-// segmentation of the offline segmenters (Bormann et al. 2016), run on what the robot
-// has explored:
-//   1. free = explored and not occupied; its distance transform to the nearest
-//      occupied or unexplored cell;
-//   2. room cores = free cells farther than half a doorway from any of them (a doorway,
-//      or any passage narrower than door_width_m, separates cores);
-//   3. every free cell joins the core it is reached from first (a breadth-first
-//      wavefront from all cores at once), so the regions tile the explored free space;
-//   4. a region is a new room when it holds at least A_min outside the known rooms; its
-//      polygon is the outline of those cells, simplified to within a cell.
-// Online, only closed regions count (no free cell of theirs touches unexplored space:
-// nothing more can be learnt about their extent); at the end of the exploration, every
-// region does, so that every explored cell ends in a room.
+// ragged scan-derived walls, doorways wider than its λ. It is a distance-transform
+// segmentation, as the offline segmenters do (Bormann et al. 2016), run on what the
+// robot has explored:
+//   1. free = explored and not a wall (the high room band's returns: furniture below
+//      it does not bound rooms); the clearance of every free cell, its distance to the
+//      nearest wall or unexplored cell;
+//   2. a watershed of the clearance: the free cells are flooded from the highest
+//      clearance down, each joining the basin of its highest flooded neighbour. Where
+//      two basins meet at a saddle, they stay two rooms if the lower one's peak is a
+//      room's: above half a doorway while the saddle is below it (a door, or any
+//      passage narrower than door_width_m), or at least min_prominence_m above the
+//      saddle (rooms whose whole front is open onto a corridor, wide openings between
+//      halls); otherwise they merge. Basins smaller than A_min join the neighbour they
+//      share the longest border with, so the regions tile the explored free space;
+//   3. a region is a new room when it holds at least A_min outside the known rooms; its
+//      polygon is the outline of those cells (spurs and necks of one cell opened away),
+//      simplified to within 1.5 cells (more if needed for a simple polygon).
+// Online, only closed regions count (no free cell of theirs touches unexplored space or
+// the window's edge: nothing more can be learnt about their extent); at the end of the
+// exploration, every region does, so that every explored cell ends in a room.
 #pragma once
 
 #include <vector>
@@ -29,6 +35,13 @@ struct GridRoomsOptions {
   double door_width_m = 0.0;       // passages narrower than this separate rooms; 0 = λ
   double min_area_m2 = 0.0;        // smallest new room; 0 = A_min
   double min_new_fraction = 0.6;   // of a region's cells outside the known rooms
+  // Two regions joined by an opening wider than a door are two rooms when each one's
+  // clearance peaks at least this far above the opening's (0 = doors only).
+  double min_prominence_m = 0.2;
+  // What bounds a room: true = the walls of the high room band (cells marked kWall) and
+  // unexplored space, so that furniture below the band does not cut rooms apart; false =
+  // every obstacle of the planner's grid.
+  bool walls_only = true;
   double simplify_cells = 1.5;     // outline simplification tolerance, in cells
   // Online, only the grid within this distance of the robot (in x and in y) is looked
   // at, so that the cost per scan does not grow with the building; a region cut by the
@@ -41,6 +54,8 @@ struct GridRoomsOptions {
     v("door_width_m", door_width_m);
     v("min_area_m2", min_area_m2);
     v("min_new_fraction", min_new_fraction);
+    v("min_prominence_m", min_prominence_m);
+    v("walls_only", walls_only);
     v("simplify_cells", simplify_cells);
     v("window_m", window_m);
   }

@@ -13,6 +13,8 @@ void RoomEntryOptions::Validate() const {
                 "must be in [0, 10] m");
   RequireOption(path_weight >= 0.0 && path_weight <= 1.0, "room_entry.path_weight",
                 "must be in [0, 1]");
+  RequireOption(max_attempts >= 1 && max_attempts <= 100, "room_entry.max_attempts",
+                "must be in [1, 100]");
 }
 
 RoomEntry::RoomEntry(const RoomEntryOptions& options) : options_(options) {

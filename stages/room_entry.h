@@ -17,12 +17,14 @@ struct RoomEntryOptions {
   double step_cells = 2.0;          // search spacing, in cells of the 2D grid
   double spent_radius_m = 0.5;      // spots this close to a goal that failed are skipped
   double path_weight = 0.01;        // score = clearance_m - path_weight * path_m
+  int max_attempts = 3;             // spots tried before a room counts as one that cannot be entered
   // Every field, by its config key.
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("step_cells", step_cells);
     v("spent_radius_m", spent_radius_m);
     v("path_weight", path_weight);
+    v("max_attempts", max_attempts);
   }
   void Validate() const;            // throws std::invalid_argument naming the field
 };

@@ -26,6 +26,7 @@ OccupancyGrid TwoRoomsGrid(bool unexplored_right_half = false) {
     if (t < 1.5 || t > 2.4) walls.push_back({5.05, t});  // the door: y in [1.5, 2.4]
   }
   g.MarkOccupied(walls);
+  g.MarkWalls(walls);  // the high band sees them too
   g.UpdateTraversable();
   return g;
 }
@@ -65,11 +66,57 @@ TEST(GridRoomsTest, KnownRoomsAreNotFoundAgain) {
   EXPECT_TRUE(GridRoomDetector(off, RoomsOptions{}).Run(g, {}, true).empty());
 }
 
-TEST(GridRoomsTest, AWideOpeningJoinsTheSpacesIntoOneRoom) {
-  // A doorway wider than door_width_m is no door: one region.
+TEST(GridRoomsTest, AnOpeningWiderThanADoorSeparatesRoomsOnlyByProminence) {
+  // The 0.9 m opening is wider than a 0.6 m door. Without the prominence rule the spaces
+  // are one region; with it they are two rooms, since each room's clearance (2 m at its
+  // middle) rises far above the opening's (0.45 m).
   GridRoomsOptions o;
   o.door_width_m = 0.6;
+  o.min_prominence_m = 0.0;
   EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 1u);
+  o.min_prominence_m = 0.2;
+  EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 2u);
+  // A prominence the rooms do not reach joins them again.
+  o.min_prominence_m = 1.8;
+  EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 1u);
+}
+
+// A room whose whole front is open onto a corridor (lab cubicles): no door, no loop of
+// walls, only the room's clearance peaking above the opening's. Room [0,3]x[0,4], open
+// at y = 4 onto a 1.6 m corridor [0,12]x[4,5.6] (wall stubs of 0.4 m at the room's
+// corners narrow the opening to 2.2 m); a second such room beside it, [3.1,6.1]x[0,4].
+TEST(GridRoomsTest, RoomsOpenOntoACorridorAreFoundByTheirProminence) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({Ring2{{0, 0}, {12, 0}, {12, 5.6}, {0, 5.6}}});
+  std::vector<Vec2> walls;
+  for (double t = 0; t <= 12; t += 0.02) walls.insert(walls.end(), {{t, 0}, {t, 5.6}});
+  for (double t = 0; t <= 5.6; t += 0.02) walls.insert(walls.end(), {{0, t}, {12, t}});
+  for (double t = 0; t <= 4; t += 0.02) walls.insert(walls.end(), {{3.05, t}, {6.15, t}});
+  for (double t = 0; t <= 0.4; t += 0.02)  // the stubs along y = 4
+    walls.insert(walls.end(), {{t, 4}, {3.05 - t, 4}, {3.05 + t, 4}, {6.15 - t, 4}});
+  // The rest of the strip below the corridor, x in [6.15, 12], is walled off.
+  for (double t = 6.15; t <= 12; t += 0.02) walls.push_back({t, 4});
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);  // the high band sees them too
+  g.UpdateTraversable();
+  GridRoomsOptions o;
+  o.door_width_m = 1.0;
+  const std::vector<Room> rooms = GridRoomDetector(o, RoomsOptions{}).Run(g, {}, false);
+  int first = 0, second = 0, corridor = 0;
+  for (const Room& r : rooms) {
+    first += PointInRing(r.polygon, {1.5, 2.0});
+    second += PointInRing(r.polygon, {4.6, 2.0});
+    corridor += PointInRing(r.polygon, {9.0, 4.8});
+    EXPECT_FALSE(PointInRing(r.polygon, {1.5, 2.0}) && PointInRing(r.polygon, {4.6, 2.0}));
+  }
+  EXPECT_EQ(first, 1);
+  EXPECT_EQ(second, 1);
+  EXPECT_EQ(corridor, 1);
+  o.min_prominence_m = 0.0;  // doors only: the two cubicles are not told apart
+  bool together = false;
+  for (const Room& r : GridRoomDetector(o, RoomsOptions{}).Run(g, {}, false))
+    together |= PointInRing(r.polygon, {1.5, 2.0}) && PointInRing(r.polygon, {4.6, 2.0});
+  EXPECT_TRUE(together);
 }
 
 // Online, only a window around the robot is looked at: a room wholly inside it is found;
@@ -87,6 +134,28 @@ TEST(GridRoomsTest, AWindowFindsTheRoomsInsideItAndTreatsCutOnesAsOpen) {
   // The window around a robot, by grid_rooms.window_m.
   const Eigen::AlignedBox2d around = d.WindowAround({2.5, 2.0});
   EXPECT_NEAR(around.min().x(), 2.5 - GridRoomsOptions{}.window_m, 1e-9);
+}
+
+// Furniture (obstacles below the high room band) does not cut a room apart: a row of
+// wardrobes across the middle of a 10 x 4 m room leaves a 0.8 m gap, narrower than a
+// door, yet the room is one; judged by every obstacle, it would be two.
+TEST(GridRoomsTest, FurnitureBelowTheRoomBandDoesNotSplitARoom) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({Ring2{{0, 0}, {10, 0}, {10, 4}, {0, 4}}});
+  std::vector<Vec2> walls, furniture;
+  for (double t = 0; t <= 10; t += 0.02) walls.insert(walls.end(), {{t, 0}, {t, 4}});
+  for (double t = 0; t <= 4; t += 0.02) walls.insert(walls.end(), {{0, t}, {10, t}});
+  for (double x = 4.8; x <= 5.4; x += 0.02)
+    for (double y = 0.0; y <= 3.2; y += 0.02) furniture.push_back({x, y});
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.MarkOccupied(furniture);
+  g.UpdateTraversable();
+  GridRoomsOptions o;
+  o.door_width_m = 1.0;
+  EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(g, {}, true).size(), 1u);
+  o.walls_only = false;
+  EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(g, {}, true).size(), 2u);
 }
 
 }  // namespace

@@ -127,6 +127,9 @@ void PlanOptions::Validate() const {
     throw std::invalid_argument("plan.start_snap_m: must be in [0, 5)");
   if (!(escape_m >= 0.0 && escape_m <= 10.0))
     throw std::invalid_argument("plan.escape_m: must be in [0, 10] m");
+  RequireOption(squeeze_m >= 0.0 && squeeze_m <= 1.0, "plan.squeeze_m", "must be in [0, 1] m");
+  RequireOption(squeeze_cost >= 1.0 && squeeze_cost <= 1e4, "plan.squeeze_cost",
+                "must be in [1, 10000]");
 }
 
 PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
@@ -214,6 +217,8 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
   if (!StartCell(g, start, options, &s, &start_len_m)) return;
   start_ok_ = true;
   const double res = g.resolution_m();
+  const double squeeze_clearance_m =
+      options.squeeze_m > 0.0 ? std::max(g.RequiredClearanceM() - options.squeeze_m, 1e-6) : 0.0;
   std::priority_queue<QueueItem, std::vector<QueueItem>, std::greater<>> open;
   const std::size_t si = g.Index(s);
   dist_m_[si] = static_cast<float>(start_len_m);
@@ -225,9 +230,15 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
     const CellIndex c{static_cast<int>(top.idx % w), static_cast<int>(top.idx / w)};
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
-      if (!Passable(g, n, options)) continue;
+      double step = kCost[d] * res;
+      if (!Passable(g, n, options)) {
+        if (!(squeeze_clearance_m > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
+              g.DistanceToObstacleM(n) >= squeeze_clearance_m))
+          continue;
+        step *= options.squeeze_cost;
+      }
       const std::size_t ni = g.Index(n);
-      const float nd = static_cast<float>(top.f + kCost[d] * res);
+      const float nd = static_cast<float>(top.f + step);
       if (nd < dist_m_[ni]) {
         dist_m_[ni] = nd;
         open.push({static_cast<double>(nd), ni});

@@ -33,6 +33,15 @@ struct PlanOptions {
   // Off by default: on the IPA maps it sent the robot into pockets it then could not
   // plan out of, and lowered room recall on the furnished maps (see the closing notes).
   bool unknown_is_free = false;
+  // Squeezes, for the distance field of the explorer's own map (not PlanPath): obstacle
+  // cells from scans lie up to half a cell (plus range noise) off the true surface, so a
+  // passage the robot drove through can look a cell or two too narrow once more scans
+  // are in. Explored, unoccupied cells with at least the robot's clearance less this may
+  // be crossed, at squeeze_cost times their length: a way through is found where there
+  // is no other, and never preferred to one. If the robot cannot pass after all, it says
+  // so and the goal is given up. 0 = off.
+  double squeeze_m = 0.1;
+  double squeeze_cost = 10.0;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -40,6 +49,8 @@ struct PlanOptions {
     v("start_snap_m", start_snap_m);
     v("escape_m", escape_m);
     v("unknown_is_free", unknown_is_free);
+    v("squeeze_m", squeeze_m);
+    v("squeeze_cost", squeeze_cost);
   }
   void Validate() const;
 };
@@ -47,7 +58,8 @@ struct PlanOptions {
 PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& goal,
                     const PlanOptions& options = {});
 
-// Path lengths from `start` to every traversable cell (infinity where unreachable).
+// Path lengths from `start` to every traversable cell (infinity where unreachable);
+// squeezes (PlanOptions::squeeze_m) count squeeze_cost times their length.
 class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});

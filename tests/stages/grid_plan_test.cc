@@ -131,5 +131,47 @@ TEST(PlanTest, ARobotBoxedInByInflationEscapesToTheOpenMap) {
   EXPECT_EQ(PlanPath(g, {2.0, 3.0}, {6.0, 3.0}).status, PlanStatus::kOk);
 }
 
+// A wall across an 8 x 6 m room with a 0.56 m gap: the robot (0.6 m) does not fit on the
+// map, though such a gap is often a passage it drove through, its sides a cell too close
+// from scan noise. The distance field crosses it as a squeeze, at squeeze_cost times its
+// length, and only where nothing better exists: a wide gap elsewhere is preferred.
+TEST(PlanTest, ASqueezeIsCrossedOnlyWhenThereIsNoOtherWayAndCostsMore) {
+  auto grid_with_gaps = [](bool wide_gap_too) {
+    OccupancyGrid g(GridOptions{});
+    g.MarkExplored({{{0, 0}, {8, 0}, {8, 6}, {0, 6}}});
+    std::vector<Vec2> wall;
+    for (double y = 0; y <= 6.0; y += 0.02) {
+      const bool narrow = y > 2.72 && y < 3.28;          // 0.56 m
+      const bool wide = wide_gap_too && y > 4.5 && y < 5.8;
+      if (!narrow && !wide) wall.push_back({4.0, y});
+    }
+    g.MarkOccupied(wall);
+    g.UpdateTraversable();
+    return g;
+  };
+  const OccupancyGrid narrow_only = grid_with_gaps(false);
+  PlanOptions hard;
+  hard.squeeze_m = 0.0;
+  EXPECT_FALSE(std::isfinite(DistanceField(narrow_only, {2, 3}, hard).DistanceM({6, 3})));
+  const DistanceField squeezed(narrow_only, {2, 3}, PlanOptions{});
+  const double through = squeezed.DistanceM({6, 3});
+  ASSERT_TRUE(std::isfinite(through)) << "the squeeze is crossed";
+  EXPECT_GT(through, 4.0 + 0.3 * (PlanOptions{}.squeeze_cost - 1.0)) << "and costs more";
+  // With a wide gap as well, the way round is cheaper than the squeeze.
+  const OccupancyGrid both = grid_with_gaps(true);
+  const double round = DistanceField(both, {2, 3}, PlanOptions{}).DistanceM({6, 3});
+  EXPECT_LT(round, through);
+  EXPECT_NEAR(round, DistanceField(both, {2, 3}, hard).DistanceM({6, 3}), 1e-6);
+  // A gap narrower than the robot less squeeze_m stays closed.
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {8, 0}, {8, 6}, {0, 6}}});
+  std::vector<Vec2> wall;
+  for (double y = 0; y <= 6.0; y += 0.02)
+    if (!(y > 2.82 && y < 3.18)) wall.push_back({4.0, y});  // 0.36 m
+  g.MarkOccupied(wall);
+  g.UpdateTraversable();
+  EXPECT_FALSE(std::isfinite(DistanceField(g, {2, 3}, PlanOptions{}).DistanceM({6, 3})));
+}
+
 }  // namespace
 }  // namespace roomex

@@ -70,6 +70,10 @@ struct ExplorerState {
   int stall_scans = 0;
   double stall_start_area_m2 = 0.0;
   bool last_goal_2d = false;          // the last decision was a 2D goal
+  // What room detection last looked at: A's revision and EP's area. A scan that changes
+  // neither (a 3D view inside a known room) cannot close a new room.
+  std::size_t rooms_walls_revision = static_cast<std::size_t>(-1);
+  double rooms_area_m2 = -1.0;
   Vec2 robot_xy = Vec2::Zero();
   int active_room = -1;
   bool pending_3d_goal = false;       // the last decision was a 3D goal of active_room

@@ -46,6 +46,17 @@ class RoomsMode : public ModePolicy {
     for (int k = 0; k < slice.room_band.size(); ++k)
       if (slice.room_band.Valid(k)) wall_points.push_back(slice.room_band.PointWorld(k));
     s->grid.MarkWalls(wall_points);
+    // Nothing new to close a room with: no line of A changed and EP grew by less than a
+    // square decimetre (a 3D view inside a known room): Algorithm 1 would answer as
+    // before, and no region of the grid can have closed (the grid's window moves with
+    // the robot, so a region it cut may now fit: the next change or the final pass
+    // finds it).
+    const double area_m2 = s->ep.AreaM2();
+    if (s->walls.revision() == s->rooms_walls_revision &&
+        std::abs(area_m2 - s->rooms_area_m2) < 0.01)
+      return true;
+    s->rooms_walls_revision = s->walls.revision();
+    s->rooms_area_m2 = area_m2;
     const double min_fraction = st.options.rooms.min_explored_fraction;
     auto explored_inside = [s, min_fraction](const Ring2& loop) {
       return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop));

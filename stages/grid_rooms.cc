@@ -175,13 +175,14 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
 
   labels->create(h, w);
   labels->setTo(0);
-  std::map<int, int> id;  // root -> label
+  int next = 1;
+  std::vector<int> label_of(n, 0);  // root -> label
   for (int i : order) {
-    const int r = b.Find(i);
-    const auto it = id.emplace(r, static_cast<int>(id.size()) + 1).first;
-    (*labels)(i / w, i % w) = it->second;
+    int& l = label_of[b.Find(i)];
+    if (l == 0) l = next++;
+    (*labels)(i / w, i % w) = l;
   }
-  return static_cast<int>(id.size()) + 1;
+  return next;
 }
 
 }  // namespace
@@ -197,6 +198,7 @@ void GridRoomsOptions::Validate() const {
                 "must be in [0, 10]");
   RequireOption(min_prominence_m >= 0.0 && min_prominence_m <= 10.0, "grid_rooms.min_prominence_m",
                 "must be in [0, 10] m (0 = doors only)");
+  RequireOption(cell_m >= 0.01 && cell_m <= 1.0, "grid_rooms.cell_m", "must be in [0.01, 1] m");
   RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
                 "must be in [0, 10000] m (0 = the whole grid)");
 }
@@ -217,36 +219,41 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
                                         const Eigen::AlignedBox2d& window_world) const {
   std::vector<Room> out;
   if (!options_.enabled || grid.width() < 3 || grid.height() < 3) return out;
-  const double res = grid.resolution_m();
   const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
   const double min_area = options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
-  // The cells looked at: the window's (clipped to the grid) or all of them. Images below
-  // are of the window; (x0, y0) is its first cell.
-  int x0 = 0, y0 = 0, w = grid.width(), h = grid.height();
-  const bool windowed = !window_world.isEmpty();
-  if (windowed) {
+  // The cells looked at: the window's (clipped to the grid) or all of them; (x0, y0) is
+  // its first cell of the grid.
+  int x0 = 0, y0 = 0, fw = grid.width(), fh = grid.height();
+  if (!window_world.isEmpty()) {
     const CellIndex lo = grid.ToCell(window_world.min()), hi = grid.ToCell(window_world.max());
     x0 = std::clamp(lo.ix, 0, grid.width());
     y0 = std::clamp(lo.iy, 0, grid.height());
-    w = std::clamp(hi.ix + 1, 0, grid.width()) - x0;
-    h = std::clamp(hi.iy + 1, 0, grid.height()) - y0;
-    if (w < 3 || h < 3) return out;
+    fw = std::clamp(hi.ix + 1, 0, grid.width()) - x0;
+    fh = std::clamp(hi.iy + 1, 0, grid.height()) - y0;
   }
-  const Vec2 origin = grid.origin_world() + res * Vec2(x0, y0);  // of the window's cell (0, 0)
+  // The images below have cells of cell_m (f x f cells of the grid, pooled: explored if
+  // any is, a wall if any is, unexplored if none is explored, occupied or a wall).
+  const int f = std::max(1, static_cast<int>(std::lround(options_.cell_m / grid.resolution_m())));
+  const double res = grid.resolution_m() * f;
+  const int w = (fw + f - 1) / f, h = (fh + f - 1) / f;
+  if (w < 3 || h < 3) return out;
+  const Vec2 origin = grid.origin_world() + grid.resolution_m() * Vec2(x0, y0);  // image (0, 0)
 
   cv::Mat1b free_mask(h, w, static_cast<unsigned char>(0));
   // Unknown: neither explored nor a measured obstacle (the wall cells of a scan lie on
   // the edge of its polygon, often just outside it: they are not unknown space).
-  cv::Mat1b unexplored(h, w, static_cast<unsigned char>(0));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const CellIndex c{x0 + x, y0 + y};
-      const bool explored = grid.Explored(c);
-      const bool occupied = grid.Occupied(c);
-      unexplored(y, x) = explored || occupied || grid.Wall(c) ? 0 : 1;
-      const bool bound = options_.walls_only ? grid.Wall(c) : occupied;
-      free_mask(y, x) = explored && !bound ? 255 : 0;
+  cv::Mat1b unexplored(h, w, static_cast<unsigned char>(1));
+  cv::Mat1b bound(h, w, static_cast<unsigned char>(0));
+  for (int fy = 0; fy < fh; ++fy)
+    for (int fx = 0; fx < fw; ++fx) {
+      const CellIndex c{x0 + fx, y0 + fy};
+      const bool explored = grid.Explored(c), occupied = grid.Occupied(c), wall = grid.Wall(c);
+      const int x = fx / f, y = fy / f;
+      if (explored || occupied || wall) unexplored(y, x) = 0;
+      if (explored) free_mask(y, x) = 255;
+      if (options_.walls_only ? wall : occupied) bound(y, x) = 1;
     }
+  free_mask.setTo(0, bound);
   // Cells of the known rooms (those reaching into the window).
   const Eigen::AlignedBox2d image_box(origin, origin + res * Vec2(w, h));
   cv::Mat1b known_mask(h, w, static_cast<unsigned char>(0));

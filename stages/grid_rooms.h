@@ -43,6 +43,12 @@ struct GridRoomsOptions {
   // every obstacle of the planner's grid.
   bool walls_only = true;
   double simplify_cells = 1.5;     // outline simplification tolerance, in cells
+  // The segmentation's cell: the grid's cells are pooled to about this size. 0.1 m
+  // does a quarter of the work of the grid's 0.05 m (room detection per scan on the 20
+  // IPA maps 7 / 35 ms median / p95 instead of 16 / 87) but pooled walls are thicker and
+  // recall drops (plain 0.923 -> 0.896, furnished 0.866 -> 0.835): the grid's own cell
+  // is the default.
+  double cell_m = 0.05;
   // Online, only the grid within this distance of the robot (in x and in y) is looked
   // at, so that the cost per scan does not grow with the building; a region cut by the
   // window's edge counts as open (it waits for a later scan or the final pass, which
@@ -57,6 +63,7 @@ struct GridRoomsOptions {
     v("min_prominence_m", min_prominence_m);
     v("walls_only", walls_only);
     v("simplify_cells", simplify_cells);
+    v("cell_m", cell_m);
     v("window_m", window_m);
   }
   void Validate() const;           // throws std::invalid_argument naming the field

@@ -6,11 +6,14 @@
 #include <CGAL/Polygon_with_holes_2.h>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <numeric>
+#include <set>
 #include <stdexcept>
 
 #include "stages/polygon.h"
+#include "stages/ring.h"
 
 namespace roomex {
 namespace {
@@ -125,9 +128,20 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     return false;
   };
   // Canonical order: the result must not depend on the order A arrives in.
+  // Pieces well inside a known room (its furniture, the far side of its walls) cannot
+  // bound a new room that overlaps it by less than max_known_overlap: not walked.
+  auto inside_known = [&](const Segment2& s) {
+    for (const Room& k : known)
+      if (k.bbox.contains(s.a) && k.bbox.contains(s.b) &&
+          InsideRingBy(k.polygon, s.a, options_.join_m) &&
+          InsideRingBy(k.polygon, s.b, options_.join_m) &&
+          InsideRingBy(k.polygon, s.mid(), options_.join_m))
+        return true;
+    return false;
+  };
   std::vector<int> order;
   for (int i = 0; i < static_cast<int>(pieces.size()); ++i)
-    if (!on_known(pieces[i])) order.push_back(i);
+    if (!on_known(pieces[i]) && !inside_known(pieces[i])) order.push_back(i);
   auto key = [&](int i) {
     const Segment2& s = pieces[i];
     const Vec2 lo = (s.a.x() < s.b.x() || (s.a.x() == s.b.x() && s.a.y() <= s.b.y())) ? s.a : s.b;
@@ -139,7 +153,33 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
   auto seg = [&](int j) -> const Segment2& { return pieces[order[j]]; };
   auto exit_point = [&](const Step& s) { return s.reversed ? seg(s.line).a : seg(s.line).b; };
   auto entry_point = [&](const Step& s) { return s.reversed ? seg(s.line).b : seg(s.line).a; };
+  // Lines by the buckets (λ square) their ends fall in: the lines adjacent to a point
+  // are among those of its bucket and the eight around it.
+  const double cell = options_.doorway_m;
+  auto bucket_of = [cell](const Vec2& p) {
+    return std::make_pair(static_cast<long long>(std::floor(p.x() / cell)),
+                          static_cast<long long>(std::floor(p.y() / cell)));
+  };
+  std::map<std::pair<long long, long long>, std::vector<int>> buckets;
+  for (int j = 0; j < m; ++j) {
+    const auto ba = bucket_of(seg(j).a), bb = bucket_of(seg(j).b);
+    buckets[ba].push_back(j);
+    if (bb != ba) buckets[bb].push_back(j);
+  }
+  std::vector<int> near;
+  auto lines_near = [&](const Vec2& p) {
+    near.clear();
+    const auto [bx, by] = bucket_of(p);
+    for (long long dy = -1; dy <= 1; ++dy)
+      for (long long dx = -1; dx <= 1; ++dx)
+        if (const auto it = buckets.find({bx + dx, by + dy}); it != buckets.end())
+          near.insert(near.end(), it->second.begin(), it->second.end());
+    std::sort(near.begin(), near.end());  // canonical order, each line once
+    near.erase(std::unique(near.begin(), near.end()), near.end());
+    return near;
+  };
 
+  std::set<std::vector<int>> rejected;  // loops (their lines) judged and turned down
   for (int start = 0; start < m; ++start) {
     for (bool start_reversed : {false, true}) {
       // N: lines found unfit to close a room from this start. The paper keeps one N for
@@ -149,8 +189,12 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
       std::vector<Step> R{{start, start_reversed}};
       std::vector<char> in_r(m, 0);
       in_r[start] = 1;
-      std::vector<std::vector<char>> tried;  // per depth: lines already tried from there
-      tried.emplace_back(m, 0);
+      std::vector<std::vector<int>> tried;  // per depth: lines already tried from there
+      tried.emplace_back();
+      auto was_tried = [&](int j) {
+        const std::vector<int>& t = tried.back();
+        return std::find(t.begin(), t.end(), j) != t.end();
+      };
       while (!R.empty()) {
         // findAdjacent(R.last, A, N): the nearest end within λ of R.last's exit.
         const Vec2 p = exit_point(R.back());
@@ -185,8 +229,8 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
             best_rev = rev;
           }
         };
-        for (int j = 0; j < m; ++j) {
-          if (in_n[j] || tried.back()[j]) continue;
+        for (int j : lines_near(p)) {
+          if (in_n[j] || was_tried(j)) continue;
           if (in_r[j] && j != start) continue;
           if (j == R.back().line) continue;
           if (j == start) {  // closing the loop: back into the starting line at its entry
@@ -203,7 +247,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
           tried.pop_back();
           continue;
         }
-        tried.back()[best] = 1;
+        tried.back().push_back(best);
         if (best == start) {
           Ring2 ring;
           for (const Step& s : R) {
@@ -220,14 +264,25 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
           // loop means this start runs against its room: give it up.
           double area = check.ok() ? SignedArea(clean) : 0.0;
           if (check.ok() && area <= 0) break;
-          bool is_known = false;
-          if (area > options_.min_area_m2) {
+          // The same loop is met again from each of its lines: it is judged once.
+          std::vector<int> loop_key;
+          for (const Step& st : R) loop_key.push_back(st.line);
+          std::sort(loop_key.begin(), loop_key.end());
+          bool is_known = false, judged = false;
+          if (area > options_.min_area_m2) judged = !rejected.insert(loop_key).second;
+          if (area > options_.min_area_m2 && !judged) {
+            Eigen::AlignedBox2d loop_box;
+            for (const Vec2& v : clean) loop_box.extend(v);
             for (const Room& k : known) {
+              if (!k.bbox.isEmpty() && !k.bbox.intersects(loop_box)) continue;  // no overlap
               const double inter = IntersectionAreaM2(clean, k.polygon);
-              if (inter > options_.max_known_overlap * std::min(area, k.area_m2)) is_known = true;
+              if (inter > options_.max_known_overlap * std::min(area, k.area_m2)) {
+                is_known = true;
+                break;
+              }
             }
           }
-          if (area > options_.min_area_m2 && !is_known && (!accept || accept(clean))) {
+          if (area > options_.min_area_m2 && !judged && !is_known && (!accept || accept(clean))) {
             room->polygon = clean;
             room->area_m2 = area;
             room->bbox = Eigen::AlignedBox2d();
@@ -255,7 +310,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
         }
         R.push_back({best, best_rev});
         in_r[best] = 1;
-        tried.emplace_back(m, 0);
+        tried.emplace_back();
       }
     }
   }
@@ -303,12 +358,14 @@ void WallMap::Add(const Segment2& l) {
     const double lo = std::min(ta, tb), hi = std::max(ta, tb);
     if (lo > len + max_gap_m_ || hi < -max_gap_m_) continue;
     const double new_lo = std::min(0.0, lo), new_hi = std::max(len, hi);
+    if (new_lo < -tolerance_m_ || new_hi > len + tolerance_m_) ++revision_;  // it grew
     const Vec2 origin = e.a;
     e.a = origin + new_lo * de;
     e.b = origin + new_hi * de;
     return;
   }
   lines_.push_back(l);
+  ++revision_;
 }
 
 std::vector<Room> RoomDetector::DetectAll(const std::vector<Segment2>& A) const {

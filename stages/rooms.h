@@ -95,11 +95,15 @@ class WallMap {
       : tolerance_m_(tolerance_m), max_gap_m_(max_gap_m) {}
   void Add(const Segment2& line);
   const std::vector<Segment2>& lines() const { return lines_; }
+  // Counts the changes of A (a line added, or grown by more than tolerance_m): equal
+  // revisions, A as it was to within the tolerance.
+  std::size_t revision() const { return revision_; }
 
  private:
   double tolerance_m_;
   double max_gap_m_;
   std::vector<Segment2> lines_;
+  std::size_t revision_ = 0;
 };
 
 // Area of the intersection of two simple polygons (exact booleans), in m^2.

@@ -9,6 +9,7 @@
 
 #include "io/config/config.h"
 #include "sim/world.h"
+#include "stages/ring.h"
 #include "stages/rooms.h"
 #include "tests/sim/png_encoder.h"
 
@@ -247,19 +248,50 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
   EXPECT_GE(logged_3d, static_cast<int>(rooms.rooms.size()));
 }
 
-TEST(ExploreTest, RoomsWithout3dDetectsRoomsButTakesNo3dViews) {
-  ExploreArgs a = Args("two_rooms.yaml", "two_rooms_no3d");
+// Room detection alone (the 3D phase off, no coverage scoring) on `world`.
+ExploreOutcome DetectRoomsOnly(const std::string& world, const std::string& out) {
+  ExploreArgs a = Args(world, out);
   a.figure_per_scan = false;
   a.score_coverage = false;
   a.rooms_in_3d = false;
   std::ostringstream progress;
-  const ExploreOutcome o = RunSimulatedExploration(a, progress);
+  return RunSimulatedExploration(a, progress);
+}
+
+TEST(ExploreTest, RoomsWithout3dDetectsRoomsButTakesNo3dViews) {
+  const ExploreOutcome o = DetectRoomsOnly("two_rooms.yaml", "two_rooms_no3d");
   EXPECT_EQ(o.report.status, "done");
   EXPECT_GE(o.report.rooms.size(), 1u);
   EXPECT_EQ(o.report.scans_3d, 0);
   EXPECT_EQ(o.report.voxel_model_peak_bytes, 0u);
   for (const RoomProgress& p : o.report.room_progress)
     EXPECT_EQ(p.status, RoomProgress::Status::kPending);
+}
+
+// Cubicles whose whole front is open onto a corridor (data/worlds/cubicles.yaml): no
+// loop of walls closes them, so Algorithm 1 alone finds none; the grid detector finds
+// each, as its own room, and every explored cell ends in a room.
+TEST(ExploreTest, OpenFrontCubiclesAreFoundBeyondAlgorithm1) {
+  const ExploreOutcome o = DetectRoomsOnly("cubicles.yaml", "cubicles_rooms");
+  EXPECT_EQ(o.report.status, "done");
+  std::vector<int> room_of(5, -1);
+  for (int c = 0; c < 5; ++c)
+    for (const Room& r : o.report.rooms)
+      if (PointInRing(r.polygon, {1.5 + 3.0 * c, 2.0})) {
+        EXPECT_EQ(room_of[c], -1) << "cubicle " << c << " is in one room";
+        room_of[c] = r.id;
+        EXPECT_NE(r.source, Room::Source::kWallLoop) << "Algorithm 1 cannot close it";
+      }
+  for (int c = 0; c < 5; ++c) {
+    EXPECT_GE(room_of[c], 0) << "cubicle " << c << " found";
+    for (int d = 0; d < c; ++d) EXPECT_NE(room_of[c], room_of[d]) << c << " and " << d;
+  }
+  // Both offices (closed by doors) too.
+  for (const Vec2& office : {Vec2(3.5, 8.0), Vec2(11.0, 8.0)}) {
+    bool found = false;
+    for (const Room& r : o.report.rooms) found |= PointInRing(r.polygon, office);
+    EXPECT_TRUE(found) << office.transpose();
+  }
 }
 
 TEST(ExploreTest, Global3dModeBuildsOneModelOfEverythingAndEndsDone) {

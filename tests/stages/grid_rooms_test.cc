@@ -37,7 +37,7 @@ TEST(GridRoomsTest, ADoorNarrowerThanLambdaSeparatesTwoRooms) {
   const std::vector<Room> rooms = Detector().Run(TwoRoomsGrid(), {}, /*closed_only=*/true);
   ASSERT_EQ(rooms.size(), 2u);
   for (const Room& r : rooms) {
-    EXPECT_NEAR(r.area_m2, 20.0, 1.5);
+    EXPECT_NEAR(r.area_m2, 20.0, 2.0);  // less the walls, at 0.1 m cells
     EXPECT_GT(SignedArea(r.polygon), 0.0) << "counter-clockwise";
     const bool left = PointInRing(r.polygon, {2.5, 2.0});
     const bool right = PointInRing(r.polygon, {7.6, 2.0});
@@ -129,7 +129,7 @@ TEST(GridRoomsTest, AWindowFindsTheRoomsInsideItAndTreatsCutOnesAsOpen) {
   const std::vector<Room> online = d.Run(g, {}, /*closed_only=*/true, window);
   ASSERT_EQ(online.size(), 1u);
   EXPECT_TRUE(PointInRing(online[0].polygon, {2.5, 2.0}));
-  EXPECT_NEAR(online[0].area_m2, 20.0, 1.5);
+  EXPECT_NEAR(online[0].area_m2, 20.0, 2.0);
   EXPECT_EQ(d.Run(g, {}, /*closed_only=*/true).size(), 2u) << "no window: both rooms";
   // The window around a robot, by grid_rooms.window_m.
   const Eigen::AlignedBox2d around = d.WindowAround({2.5, 2.0});

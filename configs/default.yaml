@@ -29,11 +29,11 @@ sensor: scanner360
 # polygon:
 
 # grid: occupancy grid of the explored map for path planning.
-#   resolution_m, robot_radius_m, margin_m, clearance_tolerance_m
+#   resolution_m, robot_radius_m, margin_m, clearance_tolerance_m, max_cells
 # grid:
 
 # plan: shortest paths on the grid.
-#   start_snap_m, unknown_is_free
+#   start_snap_m, escape_m, unknown_is_free, squeeze_m, squeeze_cost
 # plan:
 
 # nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.
@@ -44,11 +44,17 @@ sensor: scanner360
 # rooms: room detection, Algorithm 1 of paper section 3 (lambda = doorway_m,
 #   A_min = min_area_m2).
 #   doorway_m, min_area_m2, wall_height_m, min_line_m, max_known_overlap, max_turn_deg,
-#   max_outside_m, join_m, split_m, min_explored_fraction
+#   max_outside_m, join_m, split_m, min_explored_fraction, window_m
 # rooms:
 
+# grid_rooms: the second room detector, a watershed of the explored grid's clearance.
+#   enabled (true | false), door_width_m, min_area_m2, min_new_fraction,
+#   min_prominence_m, walls_only (true | false), simplify_cells, cell_m, window_m
+# grid_rooms:
+
 # voxel: the room model of paper section 4 (OctoMap; the paper's 0.2 m = 0.008 m^3).
-#   voxel_size_m, xy_margin_m, ceiling_margin_m, floor_snap_m, prob_hit, prob_miss
+#   voxel_size_m, xy_margin_m, ceiling_margin_m, floor_snap_m, prob_hit, prob_miss,
+#   max_voxels
 # voxel:
 
 # body: the robot's collision body for the 3D reachability check (FCL).
@@ -61,7 +67,7 @@ sensor: scanner360
 # nbv3d:
 
 # room_entry: where to stand to enter a detected room not yet visited.
-#   step_cells, spent_radius_m, path_weight
+#   step_cells, spent_radius_m, path_weight, max_attempts
 # room_entry:
 
 # dense: the accumulated, voxel-filtered point cloud of every scan.
@@ -70,5 +76,5 @@ sensor: scanner360
 
 # explore: the executive.
 #   mode (rooms | 2d | global3d), max_scans, max_scans_per_room,
-#   rooms_in_3d (true | false)
+#   rooms_in_3d (true | false), max_goal_repeats, stall_scans, stall_min_area_m2
 # explore:

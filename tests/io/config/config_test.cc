@@ -6,8 +6,10 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -373,6 +375,32 @@ TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
   all.VisitSections(sl);
   EXPECT_LE(sizeof(PipelineOptions) - sl.covered, 64u)
       << "PipelineOptions holds a member that is not a visited section";
+}
+
+// configs/default.yaml promises to list every key in its comments: each section's
+// "# <section>:" line, and every field of it in the comment block above.
+TEST(ConfigTest, TheDefaultConfigListsEveryKey) {
+  std::ifstream in(fs::path(ROOMEX_SOURCE_DIR) / "configs" / "default.yaml");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  PipelineOptions all;
+  all.VisitSections([&text](const char* section, auto& options) {
+    if (std::string(section) == "sensor") return;  // a file of its own (configs/sensors)
+    const std::string header = "\n# " + std::string(section) + ":\n";  // the key's own line
+    const std::size_t at = text.find(header);
+    ASSERT_NE(at, std::string::npos) << header;
+    const std::size_t block = text.rfind("\n\n", at);  // the comment block above it
+    const std::string listed = text.substr(block == std::string::npos ? 0 : block, at - block);
+    options.VisitFields([&](const char* key, auto&) {
+      const std::string k(key);
+      bool found = false;
+      for (std::size_t p = listed.find(k); p != std::string::npos; p = listed.find(k, p + 1)) {
+        const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+        found |= (p == 0 || !word(listed[p - 1])) &&
+                 (p + k.size() >= listed.size() || !word(listed[p + k.size()]));
+      }
+      EXPECT_TRUE(found) << section << "." << key << " is not listed in configs/default.yaml";
+    });
+  });
 }
 
 }  // namespace

@@ -254,6 +254,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   j["rooms_ms_median"] = Quantile(row->rooms_ms, 0.5);
   j["rooms_ms_p95"] = Quantile(row->rooms_ms, 0.95);
   j["reachable_free_area_m2"] = report.reachable_free_area_m2;
+  j["explored_outside_rooms_m2"] = report.explored_outside_rooms_m2;  // in no room at the end
   j["path_length_m"] = report.path_length_m;
   j["figure"] = figure.string();
   if (!temp_run) j["run_dir"] = ea.out_dir;

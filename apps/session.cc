@@ -247,6 +247,8 @@ void Session::Finish(const std::string& status, double path_length_m) {
   report_.status = status;
   report_.path_length_m = path_length_m;
   report_.rooms = e.rooms();
+  if (e.options().explore.mode == ExploreMode::kRooms)
+    report_.explored_outside_rooms_m2 = ExploredAreaOutsideRoomsM2(e.grid(), e.rooms());
   report_.room_progress = e.room_progress();
   report_.voxel_model_peak_bytes = e.peak_voxel_bytes();
   report_.dense_points = e.dense().size();

@@ -69,6 +69,23 @@ Ring2 Outline(const cv::Mat1b& region, const Vec2& corner, double res, double si
   return {};
 }
 
+// A w x h image of cells of `res` (cell (0, 0)'s corner at `origin`), 1 inside any of
+// `rooms` (those reaching into it), 0 elsewhere.
+cv::Mat1b RoomMask(const std::vector<Room>& rooms, const Vec2& origin, double res, int w, int h) {
+  const Eigen::AlignedBox2d image_box(origin, origin + res * Vec2(w, h));
+  cv::Mat1b mask(h, w, static_cast<unsigned char>(0));
+  for (const Room& r : rooms) {
+    if (!r.bbox.isEmpty() && !r.bbox.intersects(image_box)) continue;
+    std::vector<cv::Point> pts;
+    for (const Vec2& v : r.polygon) {
+      const Vec2 p = (v - origin) / res;
+      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    }
+    if (pts.size() >= 3) cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, 1);
+  }
+  return mask;
+}
+
 // Union-find over cell indices, with each set's highest clearance and size.
 struct Basins {
   std::vector<int> parent, size;
@@ -254,18 +271,7 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
       if (options_.walls_only ? wall : occupied) bound(y, x) = 1;
     }
   free_mask.setTo(0, bound);
-  // Cells of the known rooms (those reaching into the window).
-  const Eigen::AlignedBox2d image_box(origin, origin + res * Vec2(w, h));
-  cv::Mat1b known_mask(h, w, static_cast<unsigned char>(0));
-  for (const Room& r : known) {
-    if (!r.bbox.isEmpty() && !r.bbox.intersects(image_box)) continue;
-    std::vector<cv::Point> pts;
-    for (const Vec2& v : r.polygon) {
-      const Vec2 p = (v - origin) / res;
-      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-    }
-    if (pts.size() >= 3) cv::fillPoly(known_mask, std::vector<std::vector<cv::Point>>{pts}, 1);
-  }
+  const cv::Mat1b known_mask = RoomMask(known, origin, res, w, h);  // cells of the known rooms
 
   // 1. Distance of every free cell to the nearest non-free one.
   cv::Mat1f dist;
@@ -320,6 +326,20 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     out.push_back(std::move(room));
   }
   return out;
+}
+
+double ExploredAreaOutsideRoomsM2(const OccupancyGrid& grid, const std::vector<Room>& rooms) {
+  const int w = grid.width(), h = grid.height();
+  if (w == 0 || h == 0) return 0.0;
+  const double res = grid.resolution_m();
+  const cv::Mat1b in_room = RoomMask(rooms, grid.origin_world(), res, w, h);
+  long long outside = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const CellIndex c{x, y};
+      outside += grid.Explored(c) && !grid.Wall(c) && !in_room(y, x);
+    }
+  return static_cast<double>(outside) * res * res;
 }
 
 }  // namespace roomex

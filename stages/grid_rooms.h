@@ -91,4 +91,9 @@ class GridRoomDetector {
   RoomsOptions rooms_;
 };
 
+// The explored free area (explored, not a wall) that lies in none of `rooms`, in m^2:
+// what the rooms leave out of the explored map (every explored cell should end in a
+// room).
+double ExploredAreaOutsideRoomsM2(const OccupancyGrid& grid, const std::vector<Room>& rooms);
+
 }  // namespace roomex

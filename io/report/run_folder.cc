@@ -225,6 +225,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
   j["scans"] = r.scans;
   j["path_length_m"] = r.path_length_m;
   j["explored_area_m2"] = r.explored_area_m2;
+  if (r.explored_outside_rooms_m2 >= 0) j["explored_outside_rooms_m2"] = r.explored_outside_rooms_m2;
   j["reachable_free_area_m2"] = r.reachable_free_area_m2;
   j["connected_free_area_m2"] = r.connected_free_area_m2;
   j["explored_fraction"] =

@@ -36,6 +36,7 @@ struct RunReport {
   int scans = 0;
   double path_length_m = 0.0;
   double explored_area_m2 = 0.0;
+  double explored_outside_rooms_m2 = -1.0;  // rooms mode: explored area in no room at the end
   double reachable_free_area_m2 = 0.0;  // from the true world (simulation): by the robot
   double connected_free_area_m2 = 0.0;  // the same through gaps of any width
   int unreachable_goals = 0;

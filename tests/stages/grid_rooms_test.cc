@@ -158,5 +158,17 @@ TEST(GridRoomsTest, FurnitureBelowTheRoomBandDoesNotSplitARoom) {
   EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(g, {}, true).size(), 2u);
 }
 
+// What the rooms leave out of the explored map is measured: nothing when both rooms are
+// known, the right room's area when only the left one is.
+TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {
+  const OccupancyGrid g = TwoRoomsGrid();
+  Room left, right;
+  left.polygon = {{0, 0}, {5.05, 0}, {5.05, 4}, {0, 4}};
+  right.polygon = {{5.05, 0}, {10.1, 0}, {10.1, 4}, {5.05, 4}};
+  EXPECT_LT(ExploredAreaOutsideRoomsM2(g, {left, right}), 0.5);
+  EXPECT_NEAR(ExploredAreaOutsideRoomsM2(g, {left}), 20.0, 1.0);
+  EXPECT_NEAR(ExploredAreaOutsideRoomsM2(g, {}), 40.0, 1.5);
+}
+
 }  // namespace
 }  // namespace roomex

@@ -157,7 +157,7 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
   report_.jump_edges_left = d.open_jump_edges;
   report_.frontiers_unreached = 0;
   report_.frontiers_left.clear();
-  const Explorer& ex = *explorer_;
+  const Explorer& e = *explorer_;
   for (const Candidate& c : d.nbv2d.candidates) {
     if (c.status != Candidate::Status::kBlocked && c.status != Candidate::Status::kUnreachable)
       continue;
@@ -168,14 +168,13 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
       f.why = "blocked: no cell in front of it where the robot fits";
     } else {
       f.why = "unreachable: no path to it on the inflated grid (a passage narrower than the robot)";
-      for (const GivenUpGoal& g : ex.given_up())  // a goal given up there says more
-        if ((g.goal_world - c.position_world).norm() <= ex.options().nbv2d.visited_radius_m)
+      for (const GivenUpGoal& g : e.given_up())  // a goal given up there says more
+        if ((g.goal_world - c.position_world).norm() <= e.options().nbv2d.visited_radius_m)
           f.why = g.why;
     }
     report_.frontiers_left.push_back(std::move(f));
   }
-  report_.goals_given_up = ex.given_up();
-  const Explorer& e = *explorer_;
+  report_.goals_given_up = e.given_up();
   const bool done = d.kind == Decision::Kind::kExplorationDone;
   const int n = report_.scans;
   if (e.options().explore.mode == ExploreMode::kRooms) {

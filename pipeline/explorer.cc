@@ -269,7 +269,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
                      InsideRingBy(s_.rooms[r].polygon, e.seg.mid(), options_.grid.robot_radius_m);
     if (!inside_done) edges.push_back(e);
   }
-  d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.unreachable);
+  d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable());
   const ExploreOptions& xo = options_.explore;
   if (after_scan && xo.stall_scans > 0 && s_.stall_scans >= xo.stall_scans &&
       d.explored_area_m2 - s_.stall_start_area_m2 < xo.stall_min_area_m2) {
@@ -295,7 +295,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     s_.GiveUp(g, scan_id,
               "loop: chosen " + std::to_string(times_chosen) + " times, never scanned there");
     d.note += "goal given up after " + std::to_string(times_chosen - 1) + " visits short of it; ";
-    d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.unreachable);
+    d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable());
   }
   timer.Lap("nbv2d");
   for (const Candidate& c : d.nbv2d.candidates)

@@ -35,9 +35,16 @@ RoomProgress::ClosedBecause ClosedBecauseOf(Nbv3dResult::Outcome o) {
   return RoomProgress::ClosedBecause::kOpen;
 }
 
+std::vector<Vec2> ExplorerState::Unreachable() const {
+  std::vector<Vec2> out;
+  out.reserve(given_up.size());
+  for (const GivenUpGoal& g : given_up) out.push_back(g.goal_world);
+  return out;
+}
+
 std::vector<Vec2> ExplorerState::Spent() const {
   std::vector<Vec2> spent = visited;
-  spent.insert(spent.end(), unreachable.begin(), unreachable.end());
+  for (const GivenUpGoal& g : given_up) spent.push_back(g.goal_world);
   return spent;
 }
 

@@ -62,8 +62,7 @@ struct ExplorerState {
   ScanStore store;
   MeasurementPolygon last_polygon;
   std::vector<Vec2> visited;          // scan positions so far
-  std::vector<Vec2> unreachable;      // goals given up (positions of given_up)
-  std::vector<GivenUpGoal> given_up;  // the same goals, with why
+  std::vector<GivenUpGoal> given_up;  // goals given up (unreachable, loops, stalls), with why
   // Loop guard: 2D goals chosen so far and how often each spot was chosen.
   std::vector<std::pair<Vec2, int>> goals_chosen;
   // Stall guard: scans in a row on 2D goals, and the explored area before the first.
@@ -86,9 +85,10 @@ struct ExplorerState {
   // Scan positions and goals that failed: where no candidate should be placed again.
   std::vector<Vec2> Spent() const;
   void GiveUp(const Vec2& goal_world, int scan_id, std::string why) {
-    unreachable.push_back(goal_world);
     given_up.push_back({goal_world, scan_id, std::move(why)});
   }
+  // Where the goals given up stood: no goal is placed near them again.
+  std::vector<Vec2> Unreachable() const;
 };
 
 // The explored map's extent (the 2D grid's) from the floor to above the walls.

@@ -134,7 +134,7 @@ class RoomsMode : public ModePolicy {
           s->progress[r].entry_attempts >= st.options.room_entry.max_attempts;
       const std::optional<Vec2> spot =
           tried_enough ? std::nullopt
-                       : st.room_entry.Run(s->rooms[r], s->grid, distances, s->unreachable);
+                       : st.room_entry.Run(s->rooms[r], s->grid, distances, s->Unreachable());
       if (!spot) {
         s->progress[r].status = RoomProgress::Status::kUnreachable;
         s->progress[r].closed_because = RoomProgress::ClosedBecause::kCannotEnter;

@@ -1,13 +1,12 @@
 #include "sim/ground_truth.h"
 
-#include "stages/plan.h"
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
-#include <limits>
 
-#include <opencv2/imgproc.hpp>
+#include "stages/plan.h"
 
 namespace roomex::sim {
 namespace {
@@ -79,24 +78,11 @@ namespace {
 std::vector<std::uint8_t> SweptCells(const OccupancyGrid& collision, const Vec2& start) {
   const int w = collision.width(), h = collision.height();
   std::vector<std::uint8_t> swept(static_cast<std::size_t>(w) * h, 0);
-  // A start inside the inflation (among furniture) counts from the nearest spot where the
-  // body fits, as the planner escapes to it (plan.escape_m).
-  CellIndex s = collision.ToCell(start);
-  if (!collision.Traversable(s)) {
-    const int r = static_cast<int>(std::ceil(PlanOptions{}.escape_m / collision.resolution_m()));
-    double best = std::numeric_limits<double>::infinity();
-    const CellIndex c0 = s;
-    for (int dy = -r; dy <= r; ++dy)
-      for (int dx = -r; dx <= r; ++dx) {
-        const CellIndex n{c0.ix + dx, c0.iy + dy};
-        const double d2 = static_cast<double>(dx) * dx + static_cast<double>(dy) * dy;
-        if (d2 < best && d2 <= static_cast<double>(r) * r && collision.Traversable(n)) {
-          best = d2;
-          s = n;
-        }
-      }
-    if (!collision.Traversable(s)) return swept;
-  }
+  // The robot's own planner starts where it does (a start among furniture snaps to the
+  // nearest spot where the body fits).
+  CellIndex s;
+  double len_m = 0.0;
+  if (!StartCell(collision, start, PlanOptions{}, &s, &len_m)) return swept;
   cv::Mat1b not_reached(h, w, static_cast<unsigned char>(255));
   std::deque<CellIndex> queue{s};
   not_reached(s.iy, s.ix) = 0;

@@ -77,16 +77,6 @@ bool EscapeToTraversable(const OccupancyGrid& g, const Vec2& p, double escape_m,
   return false;
 }
 
-// Snap, or else escape: the cell the search starts from and the distance to it.
-bool StartCell(const OccupancyGrid& g, const Vec2& p, const PlanOptions& o, CellIndex* out,
-               double* len_m) {
-  if (SnapToTraversable(g, p, o.start_snap_m, out)) {
-    *len_m = (g.ToWorld(*out) - p).norm();
-    return true;
-  }
-  return EscapeToTraversable(g, p, o.escape_m, out, len_m);
-}
-
 // Every cell on the straight line between two cells is traversable.
 bool Passable(const OccupancyGrid& g, const CellIndex& c, const PlanOptions& o);
 
@@ -111,6 +101,15 @@ struct QueueItem {
   bool operator>(const QueueItem& o) const { return f > o.f; }
 };
 }  // namespace
+
+bool StartCell(const OccupancyGrid& g, const Vec2& p, const PlanOptions& o, CellIndex* out,
+               double* len_m) {
+  if (SnapToTraversable(g, p, o.start_snap_m, out)) {
+    *len_m = (g.ToWorld(*out) - p).norm();
+    return true;
+  }
+  return EscapeToTraversable(g, p, o.escape_m, out, len_m);
+}
 
 const char* ToString(PlanStatus s) {
   switch (s) {

@@ -55,6 +55,11 @@ struct PlanOptions {
   void Validate() const;
 };
 
+// The cell a search from `p` starts at: the nearest traversable one within start_snap_m,
+// or else the escape (escape_m); `*len_m` is the way there. False if neither exists.
+bool StartCell(const OccupancyGrid& grid, const Vec2& p, const PlanOptions& options,
+               CellIndex* out, double* len_m);
+
 PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& goal,
                     const PlanOptions& options = {});
 

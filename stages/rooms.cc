@@ -6,8 +6,8 @@
 #include <CGAL/Polygon_with_holes_2.h>
 
 #include <algorithm>
-#include <map>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <set>
 #include <stdexcept>
@@ -127,7 +127,6 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
       }
     return false;
   };
-  // Canonical order: the result must not depend on the order A arrives in.
   // Pieces well inside a known room (its furniture, the far side of its walls) cannot
   // bound a new room that overlaps it by less than max_known_overlap: not walked.
   auto inside_known = [&](const Segment2& s) {
@@ -139,6 +138,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
         return true;
     return false;
   };
+  // Canonical order: the result must not depend on the order A arrives in.
   std::vector<int> order;
   for (int i = 0; i < static_cast<int>(pieces.size()); ++i)
     if (!on_known(pieces[i]) && !inside_known(pieces[i])) order.push_back(i);

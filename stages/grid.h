@@ -64,6 +64,10 @@ class OccupancyGrid {
   bool Occupied(const CellIndex& c) const;
   bool Explored(const CellIndex& c) const;
   bool Wall(const CellIndex& c) const;
+  // All flags of a cell at once (0 outside the grid), for loops over many cells.
+  std::uint8_t Flags(const CellIndex& c) const {
+    return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_ ? flags_[Index(c)] : 0;
+  }
   double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
   // Clearance a traversable cell needs: the robot radius less the tolerance.
   double RequiredClearanceM() const;

@@ -264,7 +264,9 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   for (int fy = 0; fy < fh; ++fy)
     for (int fx = 0; fx < fw; ++fx) {
       const CellIndex c{x0 + fx, y0 + fy};
-      const bool explored = grid.Explored(c), occupied = grid.Occupied(c), wall = grid.Wall(c);
+      const std::uint8_t flags = grid.Flags(c);
+      const bool explored = flags & OccupancyGrid::kExplored;
+      const bool occupied = flags & OccupancyGrid::kOccupied, wall = flags & OccupancyGrid::kWall;
       const int x = fx / f, y = fy / f;
       if (explored || occupied || wall) unexplored(y, x) = 0;
       if (explored) free_mask(y, x) = 255;

@@ -5,6 +5,8 @@
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -24,6 +26,38 @@ CGAL::Polygon_2<K> ToCgal(const Ring2& r) {
   for (const Vec2& v : r) p.push_back(K::Point_2(v.x(), v.y()));
   if (p.orientation() == CGAL::CLOCKWISE) p.reverse_orientation();
   return p;
+}
+
+// The area two rings share, counted on a raster of at most ~40,000 cells over the
+// overlap of their boxes (cells of at least 1 cm): about 1% of the area, which is all a
+// threshold on the overlap needs, and tens of times faster than the exact intersection.
+double OverlapAreaM2(const Ring2& a, const Eigen::AlignedBox2d& a_box, const Ring2& b,
+                     const Eigen::AlignedBox2d& b_box) {
+  const Eigen::AlignedBox2d box = a_box.intersection(b_box);
+  if (box.isEmpty() || box.volume() <= 0.0) return 0.0;
+  const double cell = std::max(0.01, std::sqrt(box.volume() / 40000.0));
+  const int w = static_cast<int>(std::ceil(box.sizes().x() / cell)) + 1;
+  const int h = static_cast<int>(std::ceil(box.sizes().y() / cell)) + 1;
+  constexpr int kShift = 4;  // sub-cell vertices: 1/16 of a cell
+  auto raster = [&](const Ring2& r) {
+    cv::Mat1b m(h, w, static_cast<unsigned char>(0));
+    std::vector<cv::Point> pts;
+    pts.reserve(r.size());
+    for (const Vec2& v : r) {
+      const Vec2 q = (v - box.min()) / cell * double(1 << kShift);
+      // Vertices far outside the box are clipped to a frame around it; the part of the
+      // ring inside the box stays the same.
+      pts.emplace_back(static_cast<int>(std::lround(std::clamp(q.x(), -1e6, 1e6))),
+                       static_cast<int>(std::lround(std::clamp(q.y(), -1e6, 1e6))));
+    }
+    const cv::Point* p = pts.data();
+    const int n = static_cast<int>(pts.size());
+    cv::fillPoly(m, &p, &n, 1, cv::Scalar(255), cv::LINE_8, kShift);
+    return m;
+  };
+  cv::Mat1b both;
+  cv::bitwise_and(raster(a), raster(b), both);
+  return cv::countNonZero(both) * cell * cell;
 }
 
 // A line of A walked in a direction: entered at `in`, left at `out`.
@@ -166,8 +200,22 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     buckets[ba].push_back(j);
     if (bb != ba) buckets[bb].push_back(j);
   }
+  // The steps that may follow each step (a line walked one way: index 2 j + reversed),
+  // best first. Which line is nearest or turns leftmost depends only on the two steps,
+  // so it is worked out once here; the walk below takes the first successor its state
+  // allows. Ends that touch (a corner, a T-junction) come first, the leftmost turn among
+  // them (the smallest loop with the room on the left); then the nearest end within the
+  // doorway length.
+  struct Successor {
+    Step step;
+    std::pair<int, double> key;
+  };
+  std::vector<std::vector<Successor>> successors(2 * m);
   std::vector<int> near;
-  auto lines_near = [&](const Vec2& p) {
+  for (int from = 0; from < 2 * m; ++from) {
+    const Step cur{from / 2, (from % 2) == 1};
+    const Vec2 p = exit_point(cur);
+    const Vec2 dir = (exit_point(cur) - entry_point(cur)).normalized();
     near.clear();
     const auto [bx, by] = bucket_of(p);
     for (long long dy = -1; dy <= 1; ++dy)
@@ -176,8 +224,32 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
           near.insert(near.end(), it->second.begin(), it->second.end());
     std::sort(near.begin(), near.end());  // canonical order, each line once
     near.erase(std::unique(near.begin(), near.end()), near.end());
-    return near;
-  };
+    std::vector<Successor>& out = successors[from];
+    for (int j : near) {
+      if (j == cur.line) continue;
+      for (bool rev : {false, true}) {
+        const Step next{j, rev};
+        const Vec2 entry = entry_point(next);
+        const double d = (entry - p).norm();
+        if (d >= options_.doorway_m) continue;
+        const Vec2 dj = (exit_point(next) - entry).normalized();
+        // A walk along a room's walls never doubles back: that would step onto the other
+        // face of the same wall (the room next door) at a door jamb. The room is kept on
+        // the left of the walk (counter-clockwise loops): a line that starts behind the
+        // current wall (on its right, farther than half a wall's thickness) belongs to
+        // the room on the other side of that wall.
+        if (dir.dot(dj) < std::cos(options_.max_turn_deg * M_PI / 180.0)) continue;
+        const Vec2 q = entry - p;
+        if (-(dir.x() * q.y() - dir.y() * q.x()) > options_.max_outside_m) continue;
+        const double turn = std::atan2(dir.x() * dj.y() - dir.y() * dj.x(), dir.dot(dj));
+        out.push_back({next, d <= options_.join_m ? std::make_pair(0, -turn)
+                                                  : std::make_pair(1, d)});
+      }
+    }
+    std::stable_sort(out.begin(), out.end(), [](const Successor& x, const Successor& y) {
+      return x.key < y.key;
+    });
+  }
 
   std::set<std::vector<int>> rejected;  // loops (their lines) judged and turned down
   for (int start = 0; start < m; ++start) {
@@ -196,49 +268,22 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
         return std::find(t.begin(), t.end(), j) != t.end();
       };
       while (!R.empty()) {
-        // findAdjacent(R.last, A, N): the nearest end within λ of R.last's exit.
-        const Vec2 p = exit_point(R.back());
-        const Vec2 dir = (exit_point(R.back()) - entry_point(R.back())).normalized();
-        // A walk along a room's walls never doubles back: that would step onto the other
-        // face of the same wall (the room next door) at a door jamb.
-        // The room is kept on the left of the walk (counter-clockwise loops): a line that
-        // starts behind the current wall (on its right, farther than half a wall's
-        // thickness) belongs to the room on the other side of that wall.
-        auto turns_back = [&](int j, bool rev) {
-          const Vec2 d = rev ? (seg(j).a - seg(j).b).normalized() : (seg(j).b - seg(j).a).normalized();
-          if (dir.dot(d) < std::cos(options_.max_turn_deg * M_PI / 180.0)) return true;
-          const Vec2 q = (rev ? seg(j).b : seg(j).a) - p;
-          return -(dir.x() * q.y() - dir.y() * q.x()) > options_.max_outside_m;
-        };
-        // Ends that touch (a corner, a T-junction) come first, the leftmost turn among
-        // them (the smallest loop with the room on the left); otherwise the nearest end
-        // within the doorway length.
+        // findAdjacent(R.last, A, N): the best successor of R.last not in N, not tried
+        // from here and not already on the walk (but the start, to close the loop at its
+        // entry once the walk has three lines).
         int best = -1;
         bool best_rev = false;
-        std::pair<int, double> best_key{2, 0.0};
-        auto consider = [&](int j, bool rev, const Vec2& entry) {
-          const double d = (entry - p).norm();
-          if (d >= options_.doorway_m || turns_back(j, rev)) return;
-          const Vec2 dj = rev ? (seg(j).a - seg(j).b).normalized() : (seg(j).b - seg(j).a).normalized();
-          const double turn = std::atan2(dir.x() * dj.y() - dir.y() * dj.x(), dir.dot(dj));
-          const std::pair<int, double> k = d <= options_.join_m ? std::make_pair(0, -turn)
-                                                                : std::make_pair(1, d);
-          if (k < best_key) {
-            best_key = k;
-            best = j;
-            best_rev = rev;
-          }
-        };
-        for (int j : lines_near(p)) {
+        for (const Successor& c : successors[2 * R.back().line + (R.back().reversed ? 1 : 0)]) {
+          const int j = c.step.line;
           if (in_n[j] || was_tried(j)) continue;
-          if (in_r[j] && j != start) continue;
-          if (j == R.back().line) continue;
-          if (j == start) {  // closing the loop: back into the starting line at its entry
-            if (R.size() >= 3) consider(j, R.front().reversed, entry_point(R.front()));
+          if (j == start) {
+            if (R.size() < 3 || c.step.reversed != R.front().reversed) continue;
+          } else if (in_r[j]) {
             continue;
           }
-          consider(j, false, seg(j).a);
-          consider(j, true, seg(j).b);
+          best = j;
+          best_rev = c.step.reversed;
+          break;
         }
         if (best < 0) {  // no adjacent line: R.last goes to N
           if (R.size() > 1) in_n[R.back().line] = 1;
@@ -274,9 +319,11 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
             Eigen::AlignedBox2d loop_box;
             for (const Vec2& v : clean) loop_box.extend(v);
             for (const Room& k : known) {
-              if (!k.bbox.isEmpty() && !k.bbox.intersects(loop_box)) continue;  // no overlap
-              const double inter = IntersectionAreaM2(clean, k.polygon);
-              if (inter > options_.max_known_overlap * std::min(area, k.area_m2)) {
+              const double enough = options_.max_known_overlap * std::min(area, k.area_m2);
+              // The boxes' overlap bounds the rings': most pairs are settled without the
+              // exact intersection.
+              if (!k.bbox.isEmpty() && loop_box.intersection(k.bbox).volume() <= enough) continue;
+              if (OverlapAreaM2(clean, loop_box, k.polygon, k.bbox) > enough) {
                 is_known = true;
                 break;
               }

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
+
+#include "stages/polygon.h"
 
 namespace roomex {
 namespace {
@@ -118,6 +121,27 @@ TEST(RoomsTest, KnownRoomIsNotDetectedAgain) {
   ASSERT_TRUE(det.Detect(lines, {}, &first));
   Room again;
   EXPECT_FALSE(det.Detect(lines, {first}, &again));
+}
+
+// A known room not made of these lines (a region of the grid, say) hides a loop only if
+// the two share more than max_known_overlap of the smaller: a band across the room that
+// is mostly inside it hides it; a longer band, mostly outside, does not.
+TEST(RoomsTest, ALoopIsKnownOnlyWhereItSharesMostOfAKnownRoom) {
+  const auto lines = RoomLines(0, 0, 6, 4);  // 24 m^2
+  auto band = [](double x0, double x1) {
+    Room r;
+    r.polygon = {{x0, 1.5}, {x1, 1.5}, {x1, 2.5}, {x0, 2.5}};
+    r.area_m2 = std::abs(SignedArea(r.polygon));
+    for (const Vec2& v : r.polygon) r.bbox.extend(v);
+    return r;
+  };
+  RoomDetector det{RoomsOptions{}};
+  Room found;
+  // [-1, 7] x [1.5, 2.5]: 6 of its 8 m^2 lie in the loop (0.75 of the smaller).
+  EXPECT_FALSE(det.Detect(lines, {band(-1, 7)}, &found));
+  // [-10, 16] x [1.5, 2.5]: 6 of 24 m^2 (0.25 of the smaller).
+  ASSERT_TRUE(det.Detect(lines, {band(-10, 16)}, &found));
+  EXPECT_NEAR(found.area_m2, 24.0, 0.1);
 }
 
 TEST(WallMapTest, TheSameWallSeenTwiceIsKeptOnce) {

@@ -18,6 +18,7 @@
 #include "apps/process.h"
 #include "apps/serve.h"
 #include "apps/session.h"
+#include "apps/world.h"
 #include "io/config/config.h"
 #include "io/formats/model_export.h"
 #include "io/report/svg.h"
@@ -318,6 +319,8 @@ const char* kUsage =
     "                       stream a recorded sequence to serve, print the decisions\n"
     "  bench rooms DIR --out FILE.json\n"
     "                       score online room detection on floor plans\n"
+    "  world generate --rooms N --seed S --out FILE.yaml\n"
+    "                       write a seeded office floor of N rooms (with its true rooms)\n"
     "  help                 this text\n"
     "\n"
     "roomex <command> --help lists the command's options.\n";
@@ -379,6 +382,7 @@ int Main(int argc, char** argv) {
     if (cmd == "serve") return ServeMain(argc, argv);
     if (cmd == "feed") return FeedMain(argc, argv);
     if (cmd == "bench" && argc >= 3 && std::string(argv[2]) == "rooms") return BenchRooms(argc, argv);
+    if (cmd == "world" && argc >= 3 && std::string(argv[2]) == "generate") return WorldMain(argc, argv);
   } catch (const UsageError& e) {
     return ReportMisuse(e, std::cerr);
   } catch (const std::invalid_argument& e) {

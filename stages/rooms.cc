@@ -322,7 +322,10 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
               const double enough = options_.max_known_overlap * std::min(area, k.area_m2);
               // The boxes' overlap bounds the rings': most pairs are settled without the
               // exact intersection.
-              if (!k.bbox.isEmpty() && loop_box.intersection(k.bbox).volume() <= enough) continue;
+              if (!k.bbox.isEmpty()) {
+                const Eigen::AlignedBox2d both = loop_box.intersection(k.bbox);
+                if (both.isEmpty() || both.volume() <= enough) continue;
+              }
               if (OverlapAreaM2(clean, loop_box, k.polygon, k.bbox) > enough) {
                 is_known = true;
                 break;

@@ -185,7 +185,8 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
              << " m^2\n  run folder: " << args.out_dir << "\n";
 
   std::vector<Vec2> scan_positions;
-  for (int i = 0; i < options.explore.max_scans; ++i) {
+  for (int i = 0; i < options.explore.ScanLimit(
+                          session.explorer().exploration_polygon().AreaM2()); ++i) {
     const Pose2 pose = robot.pose();
     const Scan scan = scanner.Take(sim::SensorPoseAt(pose, options.sensor), i, static_cast<double>(i));
     scan_positions.push_back(pose.xy());

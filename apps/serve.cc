@@ -278,7 +278,8 @@ io::HelloMessage Server::Hello() const {
 
 std::string Server::SessionStatus() const {
   if (last_done_) return "done";
-  if (scans_ >= pipeline_.explore.max_scans) return "max_scans";
+  if (scans_ >= pipeline_.explore.ScanLimit(explored_area_m2_))
+    return "max_scans";
   return "stopped";
 }
 
@@ -315,9 +316,11 @@ Server::AcceptStatus Server::Accept(Scan* scan, bool assign, std::string* reason
     } else if (const std::string bad = Explorer::CheckScanNear(*scan, pipeline_, map_box_);
                !bad.empty()) {
       *reason = bad;  // validated before it is journaled: a bad scan is never acknowledged
-    } else if (scans_ >= pipeline_.explore.max_scans) {
-      *reason = name + ": the session has reached explore.max_scans = " +
-                std::to_string(pipeline_.explore.max_scans);
+    } else if (const int limit = pipeline_.explore.ScanLimit(explored_area_m2_);
+               scans_ >= limit) {
+      *reason = name + ": the session has reached its limit of " + std::to_string(limit) +
+                " scans (explore.max_scans" +
+                (pipeline_.explore.max_scans > 0 ? std::string(")") : " 0: 200 + auto_scans_per_m2 per m^2 explored)");
     }
     if (!reason->empty()) {
       ++stats_.refused;
@@ -367,6 +370,7 @@ void Server::ProcessOne(const Scan& scan, bool replay) {
     newly_done = done && !last_done_;
     last_done_ = done;
     map_box_ = map_box;
+    explored_area_m2_ = d.explored_area_m2;
     if (!replay) {
       ++stats_.processed;
       outbox_.push_back(io::EncodeFrame(io::MessageType::kDecision,

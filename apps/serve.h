@@ -175,6 +175,7 @@ class Server {
   std::unique_ptr<io::RunFolderLock> lock_;  // the run folder, for the server's lifetime
   std::string token_;                         // from token_file; empty = none
   Eigen::AlignedBox2d map_box_;               // the map's extent after the last scan (mu_)
+  double explored_area_m2_ = 0.0;             // explored after the last scan (mu_)
   std::unique_ptr<io::Journal> journal_;
   std::unique_ptr<io::TcpListener> listener_;
   std::unique_ptr<io::VelodyneUdpReceiver> velodyne_;

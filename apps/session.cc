@@ -216,7 +216,9 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
 std::string Session::ProgressLine(const Decision& d, int max_scans, double move_m,
                                   int unreachable_now) const {
   std::ostringstream os;
-  os << "[scan " << std::setw(3) << report_.scans << "/" << max_scans << "] " << std::fixed
+  os << "[scan " << std::setw(3) << report_.scans;
+  if (max_scans > 0) os << "/" << max_scans;
+  os << "] " << std::fixed
      << std::setprecision(1) << "explored " << std::setw(6) << d.explored_area_m2 << " m^2";
   if (report_.reachable_free_area_m2 > 0)
     os << " (" << std::setw(3)

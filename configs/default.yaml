@@ -75,6 +75,7 @@ sensor: scanner360
 # dense:
 
 # explore: the executive.
-#   mode (rooms | 2d | global3d), max_scans, max_scans_per_room,
-#   rooms_in_3d (true | false), max_goal_repeats, stall_scans, stall_min_area_m2
+#   mode (rooms | 2d | global3d), max_scans (0 = no fixed limit), auto_scans_per_m2,
+#   max_scans_per_room, rooms_in_3d (true | false), max_goal_repeats, stall_scans,
+#   stall_min_area_m2
 # explore:

@@ -1,5 +1,7 @@
 #include "pipeline/options.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace roomex {
@@ -20,8 +22,10 @@ bool ParseExploreMode(const std::string& s, ExploreMode* out) {
 }
 
 void ExploreOptions::Validate() const {
-  RequireOption(max_scans >= 1 && max_scans <= 100000, "explore.max_scans",
-                "must be in [1, 100000]");
+  RequireOption(max_scans >= 0 && max_scans <= kMaxScansCeiling, "explore.max_scans",
+                "must be in [0, 100000] (0 = no fixed limit)");
+  RequireOption(auto_scans_per_m2 > 0.0 && auto_scans_per_m2 <= 100.0,
+                "explore.auto_scans_per_m2", "must be in (0, 100]");
   RequireOption(max_scans_per_room >= 1 && max_scans_per_room <= 1000,
                 "explore.max_scans_per_room", "must be in [1, 1000]");
   RequireOption(max_goal_repeats >= 1 && max_goal_repeats <= 100, "explore.max_goal_repeats",
@@ -30,6 +34,12 @@ void ExploreOptions::Validate() const {
                 "must be in [0, 10000] (0 = off)");
   RequireOption(stall_min_area_m2 >= 0.0 && stall_min_area_m2 <= 1e4,
                 "explore.stall_min_area_m2", "must be in [0, 10000] m^2");
+}
+
+int ExploreOptions::ScanLimit(double explored_area_m2) const {
+  if (max_scans > 0) return max_scans;
+  const double area = std::isfinite(explored_area_m2) ? std::max(0.0, explored_area_m2) : 0.0;
+  return static_cast<int>(std::min<double>(kMaxScansCeiling, 200.0 + auto_scans_per_m2 * area));
 }
 
 void PipelineOptions::Validate() const {

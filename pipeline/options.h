@@ -34,7 +34,11 @@ struct ExploreOptions {
   // rooms: 2D until a room is detected, 3D inside it until done, then 2D again;
   // 2d: the 2D planner alone; global3d: one voxel model over everything explored.
   ExploreMode mode = ExploreMode::kRooms;
-  int max_scans = 200;                  // stop after this many scans
+  // Stop after this many scans; 0: no fixed limit, the run ends when it is done (the
+  // stall guard below ends a stall) or at the ceiling ScanLimit gives, which grows with
+  // the explored area, so that no building is cut short by a default.
+  int max_scans = 0;
+  double auto_scans_per_m2 = 0.5;       // max_scans 0: 200 + this many scans per m^2 explored
   int max_scans_per_room = 12;          // a room is closed after this many 3D views
   // rooms mode: explore each detected room in 3D. Off, rooms are only detected (the
   // paper's own test of room detection, section 3, with "3D exploration disabled").
@@ -51,12 +55,19 @@ struct ExploreOptions {
   void VisitFields(Visitor&& v) {
     v("mode", mode);
     v("max_scans", max_scans);
+    v("auto_scans_per_m2", auto_scans_per_m2);
     v("max_scans_per_room", max_scans_per_room);
     v("rooms_in_3d", rooms_in_3d);
     v("max_goal_repeats", max_goal_repeats);
     v("stall_scans", stall_scans);
     v("stall_min_area_m2", stall_min_area_m2);
   }
+  // The scans a run may take once `explored_area_m2` is explored: max_scans, or with
+  // max_scans 0, 200 + auto_scans_per_m2 per m^2 (a building's scans grow with its area;
+  // a run that stops adding area is ended by the stall guard well before), at most
+  // kMaxScansCeiling.
+  int ScanLimit(double explored_area_m2) const;
+  static constexpr int kMaxScansCeiling = 100000;
   void Validate() const;
 };
 

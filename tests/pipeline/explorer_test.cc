@@ -1,8 +1,10 @@
 #include "pipeline/explorer.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/resource.h>
 
+#include <cmath>
 #include <limits>
 #include <map>
 
@@ -284,6 +286,24 @@ TEST(ExplorerTest, RejectsInconsistentOptions) {
   PipelineOptions o;
   o.nbv2d.candidate_distance_m = 0.2;  // must exceed the sensor's minimum range (0.3)
   EXPECT_THROW(Explorer{o}, std::invalid_argument);
+}
+
+// No default cuts a large building short: without a fixed max_scans the limit grows
+// with the explored area (the office's 500 m^2 took ~50 scans; 7,000 m^2 may take 3,700),
+// and bad areas cannot raise it past the ceiling.
+TEST(ExploreOptionsTest, ByDefaultTheScanLimitGrowsWithTheExploredArea) {
+  ExploreOptions o;
+  EXPECT_EQ(o.max_scans, 0);
+  EXPECT_EQ(o.ScanLimit(0.0), 200);
+  EXPECT_EQ(o.ScanLimit(500.0), 450);
+  EXPECT_EQ(o.ScanLimit(7000.0), 3700);
+  EXPECT_EQ(o.ScanLimit(std::nan("")), 200);
+  EXPECT_EQ(o.ScanLimit(-5.0), 200);
+  EXPECT_EQ(o.ScanLimit(1e12), ExploreOptions::kMaxScansCeiling);
+  o.max_scans = 50;  // a fixed limit stays fixed
+  EXPECT_EQ(o.ScanLimit(7000.0), 50);
+  o.max_scans = -1;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
 }
 
 }  // namespace

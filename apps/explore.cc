@@ -222,10 +222,10 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     }
   }
   session.Finish(status, robot.path_length_m());
-  Cloud::Ptr dense = session.explorer().dense().ToCloud();
+  const DenseModel& dense = session.explorer().dense();
 
   // Coverage of the true surfaces (simulation only), and the oracle's.
-  if (args.score_coverage && !dense->empty()) {
+  if (args.score_coverage && dense.size() > 0) {
     sim::CoverageOptions coverage = args.coverage;
     coverage.tolerance_m = args.coverage_tolerance_m.value_or(2.0 * options.voxel.voxel_size_m);
     if (std::find(coverage.curve_tolerances_m.begin(), coverage.curve_tolerances_m.end(),
@@ -235,7 +235,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     coverage.Validate();
     const sim::SurfaceSamples samples = sim::SampleSurfaces(world.mesh, coverage);
     sim::CoverageScorer scorer(samples, coverage);
-    scorer.AddPoints(*dense);
+    dense.ForEachTile([&](const Cloud& tile) { scorer.AddPoints(tile); });  // tile by tile
     report.coverage = scorer.Coverage();
     report.coverage_curve = scorer.Curve();
     report.coverage_tolerance_m = coverage.tolerance_m;

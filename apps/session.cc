@@ -60,6 +60,13 @@ Session::Session(const PipelineOptions& options, const SessionOptions& session)
   report_.sensor = options.sensor.name;
   report_.reachable_free_area_m2 = session.reachable_free_area_m2;
   report_.status = "running";
+  // The dense model's tiles wait on disk while the robot is away from them (removed with
+  // the session: the exports are model/dense.ply and .pcd).
+  if (session.scan_store_on_disk) {
+    dense_tiles_ = std::make_unique<io::DenseTileFiles>(
+        (std::filesystem::path(session.out_dir) / "dense_tiles").string());
+    explorer_->SetDenseTileStore(dense_tiles_.get());
+  }
   if (session.export_models)
     explorer_->OnRoomDone([this](const Room& room, const VoxelModel& model,
                                  const Nbv3dResult& last) {
@@ -78,7 +85,13 @@ Session::Session(const PipelineOptions& options, const SessionOptions& session)
     });
 }
 
-Session::~Session() = default;
+Session::~Session() {
+  if (dense_tiles_) {
+    explorer_.reset();  // the model goes first: it may still name its tiles
+    std::error_code ec;
+    std::filesystem::remove_all(dense_tiles_->dir(), ec);
+  }
+}
 
 Decision Session::Process(const Scan& scan, const Pose2& robot) {
   // A scan that cannot enter the map (a pose out of bounds) is answered, counted and
@@ -252,13 +265,14 @@ void Session::Finish(const std::string& status, double path_length_m) {
     report_.explored_outside_rooms_m2 = ExploredAreaOutsideRoomsM2(e.grid(), e.rooms());
   report_.room_progress = e.room_progress();
   report_.voxel_model_peak_bytes = e.peak_voxel_bytes();
-  report_.dense_points = e.dense().size();
+  report_.dense_points = e.dense().CountPoints();
   report_.dense_model_bytes = e.dense().MemoryBytes();
+  report_.memory_peak_bytes = e.peak_memory_bytes();
+  report_.dense_tiles_spilled = e.dense().tiles_spilled();
+  report_.dense_tiles_reloaded = e.dense().tiles_reloaded();
   report_.peak_rss_exploration_mb = PeakRssMb();
   if (session_.export_models && e.dense().size() > 0) {
-    const Cloud::Ptr dense = e.dense().ToCloud();
-    io::WriteCloudPly(folder_->ModelPath("dense.ply"), *dense);
-    io::WriteCloudPcd(folder_->ModelPath("dense.pcd"), *dense);
+    io::WriteDenseModel(e.dense(), folder_->ModelPath("dense.ply"), folder_->ModelPath("dense.pcd"));
     io::WriteBuildingOccupancy(e.scans(), e.options().voxel, e.ExploredBounds(),
                                folder_->ModelPath("building.ot"),
                                folder_->ModelPath("building.bt"));

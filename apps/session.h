@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "io/formats/dense_tiles.h"
 #include "io/report/run_folder.h"
 #include "io/report/svg.h"
 #include "pipeline/explorer.h"
@@ -66,6 +67,7 @@ class Session {
   SessionOptions session_;
   std::unique_ptr<io::RunFolderLock> lock_;  // held for the whole session
   std::unique_ptr<io::RunFolder> folder_;
+  std::unique_ptr<io::DenseTileFiles> dense_tiles_;  // outlives explorer_, which uses it
   std::unique_ptr<Explorer> explorer_;
   io::RunReport report_;
   std::vector<Vec2> scan_positions_;

@@ -70,8 +70,11 @@ sensor: scanner360
 #   step_cells, spent_radius_m, path_weight, max_attempts
 # room_entry:
 
-# dense: the accumulated, voxel-filtered point cloud of every scan.
-#   voxel_size_m
+# dense: the accumulated, voxel-filtered point cloud of every scan, in tiles of tile_m
+# that wait on disk (the run folder's dense_tiles/) once no scan has added to them for
+# spill_after_scans scans; later additions to such a tile merge with it in batches of
+# spill_min_voxels.
+#   voxel_size_m, tile_m, spill_after_scans, spill_min_voxels
 # dense:
 
 # explore: the executive.

@@ -1,5 +1,8 @@
 #include "pipeline/explorer.h"
 
+#include <malloc.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +12,9 @@
 
 namespace roomex {
 namespace {
+
+// Bytes the heap has handed out and not taken back (glibc), to see what a stage keeps.
+long long HeapBytes() { return static_cast<long long>(mallinfo2().uordblks); }
 
 // Times the recipe's steps: Lap(name) records the time since the previous lap.
 class StageTimer {
@@ -130,6 +136,17 @@ std::string Explorer::CheckScan(const Scan& scan) const {
   return CheckScanNear(scan, options_, MapBox());
 }
 
+std::map<std::string, std::size_t> Explorer::MemoryBytes() const {
+  std::size_t rooms = s_.walls.MemoryBytes();
+  for (const Room& r : s_.rooms) rooms += sizeof(Room) + r.polygon.capacity() * sizeof(Vec2);
+  return {{"dense_model", dense_.MemoryBytes()},
+          {"voxel_model", s_.model ? s_.model->MemoryBytes() : 0},
+          {"grid", s_.grid.MemoryBytes()},
+          {"exploration_polygon", static_cast<std::size_t>(std::max(0LL, s_.polygon_heap_bytes))},
+          {"scan_store", s_.store.MemoryBytes()},
+          {"walls_and_rooms", rooms}};
+}
+
 // The per-scan recipe: slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense
 // -> decide.
 Decision Explorer::ProcessScan(const Scan& input) {
@@ -173,7 +190,9 @@ Decision Explorer::ProcessScan(const Scan& input) {
   const Segments segments = vectorize_.Run(slice.scanner_band);
   timer.Lap("vectorize");
 
+  const long long heap_before = HeapBytes();
   UpdatePolygon(scan, slice, segments, &note);
+  s_.polygon_heap_bytes += HeapBytes() - heap_before;
   timer.Lap("polygon");
 
   UpdateGrid(slice);
@@ -187,6 +206,9 @@ Decision Explorer::ProcessScan(const Scan& input) {
 
   dense_.Add(scan);
   timer.Lap("dense");
+
+  for (const auto& [part, bytes] : MemoryBytes())
+    s_.peak_memory_bytes[part] = std::max(s_.peak_memory_bytes[part], bytes);
 
   if (!found.empty()) s_.stall_scans = 0;  // a new room is progress
   Decision d = Decide(scan.id, std::move(times), note, /*after_scan=*/true);

@@ -89,12 +89,22 @@ class Explorer {
   const std::vector<Room>& rooms() const { return s_.rooms; }
   const std::vector<RoomProgress>& room_progress() const { return s_.progress; }
   const DenseModel& dense() const { return dense_; }
+  // The dense model's tiles spill to `store` while the robot is away (not owned; null:
+  // all in memory).
+  void SetDenseTileStore(DenseTileStore* store) { dense_.SetTileStore(store); }
   // The explored map's extent (the 2D grid's) from the floor to above the walls.
   Eigen::AlignedBox3d ExploredBounds() const;
   // The voxel model in memory now (the active room's, or the global one), or null.
   const VoxelModel* voxel_model() const { return s_.model.get(); }
   // Largest voxel-model memory held at any time.
   std::size_t peak_voxel_bytes() const { return s_.peak_voxel_bytes; }
+  // Memory by part now, in bytes: dense_model (its tiles in memory), voxel_model,
+  // grid, exploration_polygon (the heap its updates kept), scan_store, walls_and_rooms;
+  // and each part's largest after any scan.
+  std::map<std::string, std::size_t> MemoryBytes() const;
+  const std::map<std::string, std::size_t>& peak_memory_bytes() const {
+    return s_.peak_memory_bytes;
+  }
   // Called when a room is closed, before its model is released (for exports).
   using RoomDoneFn = roomex::RoomDoneFn;
   void OnRoomDone(RoomDoneFn fn) { s_.on_room_done = std::move(fn); }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,6 +79,10 @@ struct ExplorerState {
   bool pending_3d_goal = false;       // the last decision was a 3D goal of active_room
   std::unique_ptr<VoxelModel> model;  // the active room's (rooms) or global3d's
   std::size_t peak_voxel_bytes = 0;
+  // Heap the exploration polygon has taken so far (allocated less freed while it was
+  // updated; glibc's mallinfo2), and each part's largest memory (Explorer::MemoryBytes).
+  long long polygon_heap_bytes = 0;
+  std::map<std::string, std::size_t> peak_memory_bytes;
   RoomDoneFn on_room_done;
 
   ExplorerState(const PipelineOptions& o, ScanStore scans)

@@ -32,6 +32,10 @@ class ScanStore {
   std::vector<int> InsideRing(const Ring2& ring) const;
   std::size_t PointCount() const { return points_; }
   bool on_disk() const { return !dir_.empty() || static_cast<bool>(load_); }
+  // Its memory: the poses, and the points of scans kept in memory.
+  std::size_t MemoryBytes() const {
+    return meta_.capacity() * sizeof(Scan) + (on_disk() ? 0 : points_ * sizeof(pcl::PointXYZ));
+  }
 
  private:
   std::string PathOf(int i) const;

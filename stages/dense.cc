@@ -5,78 +5,211 @@
 #include <stdexcept>
 
 namespace roomex {
+namespace {
+constexpr std::int64_t kHalf = 1 << 20;        // voxel indices are offset into [0, 2^21)
+constexpr std::uint32_t kSubdivisions = 4096;  // offsets within a voxel, per axis
+// A voxel's count stops here, so that its sums (< 4096 each) fit 32 bits.
+constexpr std::uint32_t kMaxCount = 1u << 20;
+}  // namespace
 
 void DenseOptions::Validate() const {
   if (!(voxel_size_m >= 0.001 && voxel_size_m <= 1.0))
     throw std::invalid_argument("dense.voxel_size_m: must be in [0.001, 1] m");
+  if (!(tile_m >= 0.5 && tile_m <= 1000.0))
+    throw std::invalid_argument("dense.tile_m: must be in [0.5, 1000] m");
+  if (spill_after_scans < 1 || spill_after_scans > 100000)
+    throw std::invalid_argument("dense.spill_after_scans: must be in [1, 100000]");
+  if (spill_min_voxels < 1 || spill_min_voxels > 100000000)
+    throw std::invalid_argument("dense.spill_min_voxels: must be in [1, 1e8]");
 }
 
 DenseModel::DenseModel(const DenseOptions& options) : options_(options) {
   options_.Validate();
 }
 
-int DenseModel::Add(const Scan& scan) {
-  if (!scan.points_sensor) return 0;
-  constexpr std::int64_t kHalf = 1 << 20;  // keys are offset into [0, 2^21)
-  const Eigen::Isometry3f T = scan.T_world_sensor.cast<float>();
-  const double inv = 1.0 / options_.voxel_size_m;
-  int added = 0;
-  for (const auto& q : scan.points_sensor->points) {
-    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
-    const Eigen::Vector3f p = T * Eigen::Vector3f(q.x, q.y, q.z);
-    std::uint64_t key = 0;
-    bool ok = true;
-    for (int k = 0; k < 3; ++k) {
-      const std::int64_t i = static_cast<std::int64_t>(std::floor(p[k] * inv)) + kHalf;
-      if (i < 0 || i >= 2 * kHalf) ok = false;
-      key = (key << 21) | static_cast<std::uint64_t>(i & (2 * kHalf - 1));
-    }
-    if (!ok) continue;
-    ++added;
-    if (10 * (size_ + 1) > 7 * slots_.size()) Grow();
-    Slot& c = Find(key + 1);
-    if (c.key == 0) {
-      c.key = key + 1;
-      ++size_;
-    }
-    for (int k = 0; k < 3; ++k) c.sum[k] += p[k];
-    ++c.count;
-  }
-  return added;
-}
-
-DenseModel::Slot& DenseModel::Find(std::uint64_t key) {
+DenseVoxel& DenseModel::Table::Find(std::uint64_t key) {
   // SplitMix64's finaliser spreads neighbouring voxel keys over the table.
   std::uint64_t h = key;
   h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
   h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
   h ^= h >> 31;
-  const std::size_t mask = slots_.size() - 1;
+  const std::size_t mask = slots.size() - 1;
   for (std::size_t i = h & mask;; i = (i + 1) & mask)
-    if (slots_[i].key == key || slots_[i].key == 0) return slots_[i];
+    if (slots[i].key == key || slots[i].key == 0) return slots[i];
 }
 
-void DenseModel::Grow() {
-  std::vector<Slot> old(std::max<std::size_t>(1024, 2 * slots_.size()), Slot{0, {0, 0, 0}, 0});
-  old.swap(slots_);
-  for (const Slot& s : old)
-    if (s.key != 0) Find(s.key) = s;
+void DenseModel::Table::Grow() {
+  std::vector<DenseVoxel> old(std::max<std::size_t>(256, 2 * slots.size()),
+                              DenseVoxel{0, {0, 0, 0}, 0});
+  old.swap(slots);
+  for (const DenseVoxel& v : old)
+    if (v.key != 0) Find(v.key) = v;
+}
+
+void DenseModel::Table::Merge(const DenseVoxel& v) {
+  if (10 * (size + 1) > 7 * slots.size()) Grow();
+  DenseVoxel& c = Find(v.key);
+  if (c.key == 0) {
+    c = v;
+    ++size;
+    return;
+  }
+  if (c.count + v.count > kMaxCount) return;  // saturated: the sums must fit 32 bits
+  for (int k = 0; k < 3; ++k) c.sum[k] += v.sum[k];
+  c.count += v.count;
+}
+
+std::vector<DenseVoxel> DenseModel::Table::Voxels() const {
+  std::vector<DenseVoxel> out;
+  out.reserve(size);
+  for (const DenseVoxel& v : slots)
+    if (v.key != 0) out.push_back(v);
+  return out;
+}
+
+int DenseModel::Add(const Scan& scan) {
+  ++scans_;
+  if (!scan.points_sensor) return 0;
+  const Eigen::Isometry3f T = scan.T_world_sensor.cast<float>();
+  const double inv = 1.0 / options_.voxel_size_m;
+  const double inv_tile = 1.0 / options_.tile_m;
+  int added = 0;
+  Tile* tile = nullptr;  // the last point's: neighbouring returns share their tile
+  DenseTileKey tile_key;
+  for (const auto& q : scan.points_sensor->points) {
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
+    const Eigen::Vector3f p = T * Eigen::Vector3f(q.x, q.y, q.z);
+    std::uint64_t key = 0;
+    std::uint32_t offset[3];
+    bool ok = true;
+    for (int k = 0; k < 3; ++k) {
+      const double f = p[k] * inv;
+      const double cell = std::floor(f);
+      const std::int64_t i = static_cast<std::int64_t>(cell) + kHalf;
+      if (!(i >= 0 && i < 2 * kHalf)) ok = false;
+      key = (key << 21) | static_cast<std::uint64_t>(i & (2 * kHalf - 1));
+      offset[k] = std::min<std::uint32_t>(kSubdivisions - 1,
+                                          static_cast<std::uint32_t>((f - cell) * kSubdivisions));
+    }
+    if (!ok) continue;  // beyond +-20 km at 0.02 m: tile indices below fit in 32 bits
+    const DenseTileKey tk{static_cast<std::int32_t>(std::floor(p.x() * inv_tile)),
+                          static_cast<std::int32_t>(std::floor(p.y() * inv_tile))};
+    if (!tile || !(tk == tile_key)) {
+      tile = &tiles_[tk];
+      tile_key = tk;
+      tile->last_scan = scans_;
+    }
+    ++added;
+    Table& table = tile->table;
+    if (10 * (table.size + 1) > 7 * table.slots.size()) table.Grow();
+    DenseVoxel& c = table.Find(key + 1);
+    if (c.key == 0) {
+      c = DenseVoxel{key + 1, {0, 0, 0}, 0};
+      ++table.size;
+      ++size_;
+    }
+    if (c.count >= kMaxCount) {
+      ++saturated_;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) c.sum[k] += offset[k];
+    ++c.count;
+  }
+  Spill();
+  return added;
+}
+
+DenseModel::Table DenseModel::Merged(const DenseTileKey& key, const Tile& t) const {
+  Table merged;
+  if (t.spilled)
+    for (const DenseVoxel& v : store_->Read(key)) merged.Merge(v);
+  for (const DenseVoxel& v : t.table.slots)
+    if (v.key != 0) merged.Merge(v);
+  return merged;
+}
+
+void DenseModel::Spill() {
+  if (!store_) return;
+  for (auto& [key, t] : tiles_) {
+    if (t.table.size == 0 || scans_ - t.last_scan < options_.spill_after_scans) continue;
+    // What a spilled tile gathered since waits until it is worth a read and a rewrite.
+    if (t.spilled && t.table.size < static_cast<std::size_t>(options_.spill_min_voxels)) continue;
+    try {
+      if (t.spilled) {
+        const std::vector<DenseVoxel> on_disk = store_->Read(key);
+        Table merged;
+        for (const DenseVoxel& v : on_disk) merged.Merge(v);
+        for (const DenseVoxel& v : t.table.slots)
+          if (v.key != 0) merged.Merge(v);
+        store_->Write(key, merged.Voxels());
+        // The tile's voxels are counted once, as merged.
+        size_ = size_ - t.table.size + (merged.size - on_disk.size());
+        ++reloads_;
+      } else {
+        store_->Write(key, t.table.Voxels());
+      }
+    } catch (const std::runtime_error&) {
+      continue;  // the store could not take it (a full disk): it stays in memory
+    }
+    t.table = Table();
+    t.spilled = true;
+    ++spills_;
+  }
+}
+
+void DenseModel::Centroids(const std::vector<DenseVoxel>& voxels, Cloud* out) const {
+  const double edge = options_.voxel_size_m;
+  for (const DenseVoxel& c : voxels) {
+    if (c.key == 0 || c.count == 0) continue;
+    const std::uint64_t k = c.key - 1;
+    const std::int64_t i[3] = {static_cast<std::int64_t>((k >> 42) & (2 * kHalf - 1)) - kHalf,
+                               static_cast<std::int64_t>((k >> 21) & (2 * kHalf - 1)) - kHalf,
+                               static_cast<std::int64_t>(k & (2 * kHalf - 1)) - kHalf};
+    float p[3];
+    for (int a = 0; a < 3; ++a)
+      p[a] = static_cast<float>(
+          edge * (static_cast<double>(i[a]) +
+                  (static_cast<double>(c.sum[a]) / c.count + 0.5) / kSubdivisions));
+    out->points.emplace_back(p[0], p[1], p[2]);
+  }
+}
+
+void DenseModel::ForEachTile(const std::function<void(const Cloud&)>& fn) const {
+  Cloud tile;
+  for (const auto& [key, t] : tiles_) {
+    tile.points.clear();
+    if (t.spilled) Centroids(Merged(key, t).slots, &tile);
+    else Centroids(t.table.slots, &tile);
+    if (tile.points.empty()) continue;
+    tile.width = static_cast<std::uint32_t>(tile.points.size());
+    tile.height = 1;
+    tile.is_dense = true;
+    fn(tile);
+  }
+}
+
+std::size_t DenseModel::CountPoints() const {
+  std::size_t n = 0;
+  for (const auto& [key, t] : tiles_) n += t.spilled ? Merged(key, t).size : t.table.size;
+  return n;
 }
 
 Cloud::Ptr DenseModel::ToCloud() const {
   auto cloud = std::make_shared<Cloud>();
   cloud->points.reserve(size_);
-  for (const Slot& c : slots_) {
-    if (c.key == 0) continue;
-    const float n = static_cast<float>(c.count);
-    cloud->points.emplace_back(c.sum[0] / n, c.sum[1] / n, c.sum[2] / n);
-  }
+  ForEachTile([&](const Cloud& tile) {
+    cloud->points.insert(cloud->points.end(), tile.points.begin(), tile.points.end());
+  });
   cloud->width = static_cast<std::uint32_t>(cloud->points.size());
   cloud->height = 1;
   cloud->is_dense = true;
   return cloud;
 }
 
-std::size_t DenseModel::MemoryBytes() const { return slots_.capacity() * sizeof(Slot); }
+std::size_t DenseModel::MemoryBytes() const {
+  std::size_t bytes = tiles_.size() * (sizeof(Tile) + 4 * sizeof(void*));  // the map's nodes
+  for (const auto& [key, t] : tiles_) bytes += t.table.slots.capacity() * sizeof(DenseVoxel);
+  return bytes;
+}
 
 }  // namespace roomex

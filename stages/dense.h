@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <vector>
 
 #include "stages/types.h"
@@ -14,38 +16,104 @@ namespace roomex {
 
 struct DenseOptions {
   double voxel_size_m = 0.02;  // voxel-filter edge of the dense cloud
+  // The model is kept in square tiles (columns) of tile_m; with a tile store attached, a
+  // tile no scan has added to in the last spill_after_scans scans is written to the store
+  // and freed (and read back if a later scan reaches it), so that memory follows the
+  // robot, not the building.
+  double tile_m = 4.0;
+  int spill_after_scans = 8;
+  int spill_min_voxels = 4096;  // a spilled tile's later additions wait for this many
+
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("voxel_size_m", voxel_size_m);
+    v("tile_m", tile_m);
+    v("spill_after_scans", spill_after_scans);
+    v("spill_min_voxels", spill_min_voxels);
   }
   void Validate() const;       // throws std::invalid_argument naming the field
+};
+
+// One voxel of the dense model: its key (+1; 0 marks an empty slot), the sum of its
+// returns' offsets from the voxel's corner in 1/4096 of the voxel edge (integers, so
+// sums merge exactly in any order) and their count. The centroid is the corner plus
+// (sum / count + 0.5) / 4096 edges.
+struct DenseVoxel {
+  std::uint64_t key;
+  std::uint32_t sum[3];
+  std::uint32_t count;
+};
+struct DenseTileKey {
+  std::int32_t x = 0, y = 0;  // tile (x, y) covers [x, x + 1) * tile_m, [y, y + 1) * tile_m
+  bool operator<(const DenseTileKey& o) const { return x != o.x ? x < o.x : y < o.y; }
+  bool operator==(const DenseTileKey& o) const { return x == o.x && y == o.y; }
+};
+
+// Where the dense model's tiles go while the robot is away (a run folder, for the
+// session; io/formats/dense_tiles.h). Each call throws std::runtime_error naming what
+// failed; a tile that cannot be written stays in memory.
+class DenseTileStore {
+ public:
+  virtual ~DenseTileStore() = default;
+  virtual void Write(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) = 0;
+  virtual std::vector<DenseVoxel> Read(const DenseTileKey& tile) const = 0;
+  virtual void Remove(const DenseTileKey& tile) = 0;
 };
 
 class DenseModel {
  public:
   explicit DenseModel(const DenseOptions& options = {});
-  // Adds the finite points of `scan` (placed by T_world_sensor); returns how many.
+  // Tiles spill to `store` (not owned; it must outlive the model); null keeps all in
+  // memory.
+  void SetTileStore(DenseTileStore* store) { store_ = store; }
+  // Adds the finite points of `scan` (placed by T_world_sensor); returns how many. Then
+  // spills the tiles it left alone long enough (with a store). A scan that reaches a
+  // spilled tile adds to a small table of its own, merged with the tile on disk when it
+  // has grown to spill_min_voxels and been left alone (or when the model is read).
   int Add(const Scan& scan);
-  // The filtered cloud in the world frame (one centroid per voxel), in hash order
-  // (the same for the same scans).
+  // The filtered cloud in the world frame (one centroid per voxel), tile by tile in tile
+  // order, each in hash order. Reads spilled tiles back: for small models; exports
+  // stream with ForEachTile.
   Cloud::Ptr ToCloud() const;
+  // Each non-empty tile's centroids, in tile order; a spilled tile is read back and
+  // merged with what came after it, one tile at a time.
+  void ForEachTile(const std::function<void(const Cloud&)>& fn) const;
+  std::size_t CountPoints() const;  // exact, reading spilled tiles back
+  // Voxels so far: exact while nothing is spilled; with spilled tiles, new voxels not
+  // yet merged are counted even if the tile on disk has them (an upper bound).
   std::size_t size() const { return size_; }
-  std::size_t MemoryBytes() const;
+  std::size_t MemoryBytes() const;             // of the tables in memory
+  int tiles_spilled() const { return spills_; }    // writes to the store so far
+  int tiles_reloaded() const { return reloads_; }  // merges with the store so far
+  std::size_t points_saturated() const { return saturated_; }  // returns past a voxel's count limit
   const DenseOptions& options() const { return options_; }
 
  private:
-  struct Slot {
-    std::uint64_t key;  // voxel key + 1; 0 marks an empty slot
-    float sum[3];
-    std::uint32_t count;
+  struct Table {  // open addressing, power-of-two size, linear probing, load <= 0.7
+    std::vector<DenseVoxel> slots;
+    std::size_t size = 0;
+    DenseVoxel& Find(std::uint64_t key);
+    void Grow();
+    void Merge(const DenseVoxel& v);  // adds v's sums and count to its voxel
+    std::vector<DenseVoxel> Voxels() const;  // the filled slots
   };
-  Slot& Find(std::uint64_t key);
-  void Grow();
+  struct Tile {
+    Table table;             // the whole tile, or (spilled) what came after the spill
+    bool spilled = false;    // the store holds the tile as it was when spilled
+    long last_scan = 0;      // the last scan that added to it
+  };
+  void Spill();
+  Table Merged(const DenseTileKey& key, const Tile& t) const;  // store + table
+  void Centroids(const std::vector<DenseVoxel>& voxels, Cloud* out) const;
   DenseOptions options_;
-  std::vector<Slot> slots_;  // power-of-two size, linear probing, load <= 0.7
+  DenseTileStore* store_ = nullptr;
+  std::map<DenseTileKey, Tile> tiles_;
   std::size_t size_ = 0;
+  std::size_t saturated_ = 0;
+  long scans_ = 0;
+  int spills_ = 0, reloads_ = 0;
 };
 
 }  // namespace roomex

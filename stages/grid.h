@@ -87,6 +87,9 @@ class OccupancyGrid {
     return static_cast<std::size_t>(c.iy) * width_ + c.ix;
   }
   std::size_t CountFlag(std::uint8_t flag) const;
+  std::size_t MemoryBytes() const {
+    return flags_.capacity() + clearance_m_.capacity() * sizeof(float) + traversable_.capacity();
+  }
 
  private:
   void EnsureContains(const Vec2& min_world, const Vec2& max_world);

@@ -95,6 +95,7 @@ class WallMap {
       : tolerance_m_(tolerance_m), max_gap_m_(max_gap_m) {}
   void Add(const Segment2& line);
   const std::vector<Segment2>& lines() const { return lines_; }
+  std::size_t MemoryBytes() const { return lines_.capacity() * sizeof(Segment2); }
   // Counts the changes of A (a line added, or grown by more than tolerance_m): equal
   // revisions, A as it was to within the tolerance.
   std::size_t revision() const { return revision_; }

@@ -10,7 +10,7 @@ roomex_test(roomex_io_formats_test
   SOURCES stages/synthetic.cc io/formats/pcd_test.cc io/formats/ply_test.cc
           io/formats/poses_test.cc io/formats/sequence_test.cc
           io/formats/model_export_test.cc io/formats/octomap_export_test.cc
-          io/formats/atomic_file_test.cc
+          io/formats/atomic_file_test.cc io/formats/dense_tiles_test.cc
   DEPS roomex_io_formats roomex_octomap)
 roomex_test(roomex_io_config_test
   SOURCES io/config/config_test.cc

@@ -1,7 +1,9 @@
 #include "io/formats/model_export.h"
 
+#include <ostream>
 #include <stdexcept>
 
+#include "io/formats/atomic_file.h"
 #include "io/formats/octomap_export.h"
 #include "io/formats/pcd.h"
 #include "io/formats/ply.h"
@@ -15,6 +17,31 @@ void WriteCloudPly(const std::string& path, const Cloud& cloud) {
 void WriteCloudPcd(const std::string& path, const Cloud& cloud) {
   if (cloud.empty()) throw std::runtime_error(path + ": the dense model is empty");
   WritePcd(path, cloud, Eigen::Isometry3d::Identity(), PcdDataFormat::kBinary);
+}
+
+void WriteDenseModel(const DenseModel& dense, const std::string& ply_path,
+                     const std::string& pcd_path) {
+  const std::size_t n = dense.CountPoints();  // exact: spilled tiles merged
+  if (n == 0) throw std::runtime_error(pcd_path + ": the dense model is empty");
+  auto body = [&](std::ostream& os) {
+    dense.ForEachTile([&](const Cloud& tile) {
+      for (const pcl::PointXYZ& p : tile.points) {
+        const float v[3] = {p.x, p.y, p.z};
+        os.write(reinterpret_cast<const char*>(v), sizeof(v));
+      }
+    });
+  };
+  WriteFileAtomicStream(ply_path, [&](std::ostream& os) {
+    os << "ply\nformat binary_little_endian 1.0\ncomment written by roomex\nelement vertex " << n
+       << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    body(os);
+  });
+  WriteFileAtomicStream(pcd_path, [&](std::ostream& os) {
+    os << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
+          "TYPE F F F\nCOUNT 1 1 1\nWIDTH "
+       << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
+    body(os);
+  });
 }
 
 BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOptions& voxel,

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "pipeline/scan_store.h"
+#include "stages/dense.h"
 #include "stages/types.h"
 #include "stages/voxel.h"
 
@@ -13,6 +14,11 @@ namespace roomex::io {
 
 void WriteCloudPly(const std::string& path, const Cloud& cloud);  // binary little-endian
 void WriteCloudPcd(const std::string& path, const Cloud& cloud);  // binary
+// The same two files from the dense model, streamed tile by tile (its spilled tiles are
+// read back one at a time): the whole cloud is never in memory. The points are those
+// of DenseModel::ToCloud, in the same order.
+void WriteDenseModel(const DenseModel& dense, const std::string& ply_path,
+                     const std::string& pcd_path);
 
 struct BuildingModelInfo {
   Eigen::Vector3i dims = Eigen::Vector3i::Zero();

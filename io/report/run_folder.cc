@@ -289,6 +289,8 @@ void RunFolder::WriteReport(const RunReport& r) const {
   j["voxel_model_peak_bytes"] = r.voxel_model_peak_bytes;
   j["dense_points"] = r.dense_points;
   j["dense_model_bytes"] = r.dense_model_bytes;
+  j["memory_peak_bytes"] = r.memory_peak_bytes;
+  j["dense_tiles"] = {{"spilled", r.dense_tiles_spilled}, {"reloaded", r.dense_tiles_reloaded}};
   double total_ms = 0.0;
   std::vector<double> per_scan;
   for (const StageTimes& t : r.times_per_scan) {

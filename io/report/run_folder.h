@@ -61,6 +61,11 @@ struct RunReport {
   std::size_t voxel_model_peak_bytes = 0;
   std::size_t dense_points = 0;
   std::size_t dense_model_bytes = 0;
+  // Each part's largest memory after any scan (Explorer::MemoryBytes), and how often the
+  // dense model's tiles went to disk and came back.
+  std::map<std::string, std::size_t> memory_peak_bytes;
+  int dense_tiles_spilled = 0;
+  int dense_tiles_reloaded = 0;
   // Simulation only (negative when not measured): surface coverage of the dense model
   // and of the oracle (scans from every reachable grid position), at tolerance_m, plus
   // the coverage at other tolerances.

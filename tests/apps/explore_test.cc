@@ -2,12 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "io/config/config.h"
+#include "io/formats/pcd.h"
+#include "io/formats/ply.h"
+#include "sim/world_generator.h"
 #include "sim/world.h"
 #include "stages/ring.h"
 #include "stages/rooms.h"
@@ -314,6 +319,52 @@ TEST(ExploreTest, Global3dModeBuildsOneModelOfEverythingAndEndsDone) {
   EXPECT_GE(g.report.coverage, 0.9 * g.report.coverage_oracle);
   for (const char* f : {"dense.ply", "dense.pcd", "building.ot", "building.bt"})
     EXPECT_TRUE(fs::exists(fs::path(global.out_dir) / "model" / f)) << f;
+}
+
+// The dense model goes to disk tile by tile while the robot is away (issue 12): on a
+// small generated building, the model/dense.ply assembled from those tiles holds exactly
+// the points of a run that kept the whole model in memory, and the pcd says the same.
+TEST(ExploreTest, TheDenseModelAssembledFromDiskEqualsTheOneHeldInMemory) {
+  sim::GeneratorOptions g;
+  g.rooms = 4;
+  g.seed = 3;
+  const std::string world = (fs::path(::testing::TempDir()) / "generated_4.yaml").string();
+  std::ofstream(world) << sim::GenerateOfficeFloor(g).yaml;
+  auto run = [&](const std::string& name, int spill_after_scans) {
+    const fs::path cfg = fs::path(::testing::TempDir()) / (name + ".yaml");
+    std::ofstream(cfg) << "dense:\n  spill_after_scans: " << spill_after_scans << "\n";
+    ExploreArgs a = Args("two_rooms.yaml", name);
+    a.world_path = world;
+    a.config_path = cfg.string();
+    a.figure_per_scan = false;
+    a.score_coverage = false;
+    std::ostringstream progress;
+    const ExploreOutcome o = RunSimulatedExploration(a, progress);
+    EXPECT_EQ(o.report.status, "done") << name;
+    return o;
+  };
+  const ExploreOutcome memory = run("dense_in_memory", 100000);
+  const ExploreOutcome disk = run("dense_on_disk", 1);
+  EXPECT_EQ(memory.report.dense_tiles_spilled, 0);
+  EXPECT_GT(disk.report.dense_tiles_spilled, 5);
+  EXPECT_LT(disk.report.memory_peak_bytes.at("dense_model"),
+            memory.report.memory_peak_bytes.at("dense_model"));
+  auto points = [](const ExploreOutcome& o, const std::string& file) {
+    const fs::path p = fs::path(o.run_dir) / "model" / file;
+    const Cloud::Ptr c = file.size() > 4 && file.substr(file.size() - 4) == ".ply"
+                             ? io::ReadPly(p.string()).points
+                             : io::ReadPcd(p.string()).points_sensor;
+    std::vector<std::array<float, 3>> v;
+    for (const auto& q : c->points) v.push_back({q.x, q.y, q.z});
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto held = points(memory, "dense.ply");
+  ASSERT_GT(held.size(), 100000u);
+  EXPECT_EQ(held.size(), memory.report.dense_points);
+  EXPECT_EQ(points(disk, "dense.ply"), held);
+  EXPECT_EQ(points(disk, "dense.pcd"), held);
+  EXPECT_FALSE(fs::exists(fs::path(disk.run_dir) / "dense_tiles"));  // scratch, removed
 }
 
 }  // namespace

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 
 namespace roomex {
 namespace {
@@ -64,6 +67,72 @@ TEST(DenseModelTest, FilterEdgeIsValidated) {
   DenseOptions o;
   o.voxel_size_m = 0.0;
   EXPECT_THROW(DenseModel{o}, std::invalid_argument);
+}
+
+// A store in memory (the session's writes files: io/formats/dense_tiles.h).
+class MapStore : public DenseTileStore {
+ public:
+  void Write(const DenseTileKey& t, const std::vector<DenseVoxel>& v) override { tiles[t] = v; }
+  std::vector<DenseVoxel> Read(const DenseTileKey& t) const override { return tiles.at(t); }
+  void Remove(const DenseTileKey& t) override { tiles.erase(t); }
+  std::map<DenseTileKey, std::vector<DenseVoxel>> tiles;
+};
+
+std::vector<std::array<float, 3>> Sorted(const Cloud& c) {
+  std::vector<std::array<float, 3>> v;
+  for (const auto& p : c.points) v.push_back({p.x, p.y, p.z});
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// A robot driving along a 60 m corridor: every scan sees the walls near it and a few
+// returns far down the corridor (which land in tiles already written out). The model
+// whose tiles went to the store and came back holds exactly the points of the one that
+// kept everything, and holds less in memory.
+TEST(DenseModelTest, SpilledTilesGiveExactlyThePointsOfAModelKeptInMemory) {
+  DenseOptions o;
+  o.tile_m = 4.0;
+  o.spill_after_scans = 2;
+  o.spill_min_voxels = 50;
+  DenseModel kept(o), spilled(o);
+  MapStore store;
+  spilled.SetTileStore(&store);
+  for (int s = 0; s < 60; ++s) {
+    const Eigen::Vector3d origin(1.0 * s, 1.0, 1.0);
+    std::vector<Eigen::Vector3f> pts;
+    for (int i = -150; i <= 150; ++i)    // the walls within 3 m
+      for (int z = 0; z < 25; ++z)
+        for (const float wall_y : {-1.0f, 1.0f})
+          pts.emplace_back(0.01f * i + 0.003f * (s % 3), wall_y, 0.05f * z - 0.9f);
+    for (int far = 0; far < 40; ++far)  // down the corridor, behind the robot: at x = s / 2
+      pts.emplace_back(-0.5f * s + 0.01f * far, -0.1f, 0.013f * far - 0.5f);
+    const Scan scan = ScanOf(pts, origin);
+    kept.Add(scan);
+    spilled.Add(scan);
+  }
+  EXPECT_GT(spilled.tiles_spilled(), 10);
+  EXPECT_GT(spilled.tiles_reloaded(), 0);  // later returns merged into tiles on disk
+  EXPECT_LT(spilled.MemoryBytes(), kept.MemoryBytes() / 3);
+  const Cloud::Ptr a = kept.ToCloud(), b = spilled.ToCloud();
+  EXPECT_EQ(spilled.CountPoints(), kept.size());
+  EXPECT_EQ(a->size(), kept.size());
+  EXPECT_EQ(Sorted(*a), Sorted(*b));  // bit for bit
+  std::size_t streamed = 0;
+  spilled.ForEachTile([&](const Cloud& tile) { streamed += tile.size(); });
+  EXPECT_EQ(streamed, kept.size());
+}
+
+// Far from the origin a float sum of many returns loses the centroid; the integer
+// offsets do not.
+TEST(DenseModelTest, CentroidsStayExactFarFromTheOrigin) {
+  DenseModel d(DenseOptions{});
+  std::vector<Eigen::Vector3f> pts(5000, Eigen::Vector3f(0.005f, 0.005f, 0.005f));
+  d.Add(ScanOf(pts, {4000.0, -3000.0, 1.0}));
+  const Cloud::Ptr c = d.ToCloud();
+  ASSERT_EQ(c->size(), 1u);
+  EXPECT_NEAR(c->points[0].x, 4000.005, 1e-3);
+  EXPECT_NEAR(c->points[0].y, -2999.995, 1e-3);
+  EXPECT_NEAR(c->points[0].z, 1.005, 1e-4);
 }
 
 }  // namespace

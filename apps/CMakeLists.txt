@@ -1,6 +1,6 @@
 # The command-line program. The exploration loop is a library so the tests can run it.
 roomex_library(roomex_app
-  SOURCES explore.cc flags.cc bench_rooms.cc session.cc process.cc serve.cc feed.cc world.cc
+  SOURCES explore.cc flags.cc bench_rooms.cc session.cc process.cc serve.cc feed.cc world.cc bench_scale.cc
   PUBLIC_DEPS roomex_io_config roomex_io_report roomex_io_net roomex_io_drivers roomex_sim
               roomex_pipeline
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

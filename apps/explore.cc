@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "apps/bench_rooms.h"
+#include "apps/bench_scale.h"
 #include "apps/feed.h"
 #include "apps/flags.h"
 #include "apps/process.h"
@@ -320,6 +321,8 @@ const char* kUsage =
     "                       stream a recorded sequence to serve, print the decisions\n"
     "  bench rooms DIR --out FILE.json\n"
     "                       score online room detection on floor plans\n"
+    "  bench scale --out FILE.json\n"
+    "                       time and memory per scan against building size, 3 modes\n"
     "  world generate --rooms N --seed S --out FILE.yaml\n"
     "                       write a seeded office floor of N rooms (with its true rooms)\n"
     "  help                 this text\n"
@@ -383,6 +386,7 @@ int Main(int argc, char** argv) {
     if (cmd == "serve") return ServeMain(argc, argv);
     if (cmd == "feed") return FeedMain(argc, argv);
     if (cmd == "bench" && argc >= 3 && std::string(argv[2]) == "rooms") return BenchRooms(argc, argv);
+    if (cmd == "bench" && argc >= 3 && std::string(argv[2]) == "scale") return BenchScale(argc, argv);
     if (cmd == "world" && argc >= 3 && std::string(argv[2]) == "generate") return WorldMain(argc, argv);
   } catch (const UsageError& e) {
     return ReportMisuse(e, std::cerr);

@@ -16,7 +16,7 @@ roomex_test(roomex_io_config_test
   SOURCES io/config/config_test.cc
   DEPS roomex_io_config)
 roomex_test(roomex_io_report_test
-  SOURCES io/report/run_folder_test.cc io/report/run_folder_readback_test.cc
+  SOURCES io/report/run_folder_test.cc io/report/run_folder_readback_test.cc io/report/chart_test.cc
   DEPS roomex_io_report roomex_io_formats)
 roomex_test(roomex_io_net_test
   SOURCES io/net/frame_test.cc io/net/messages_test.cc io/net/journal_test.cc
@@ -34,6 +34,7 @@ roomex_test(roomex_pipeline_test
   DEPS roomex_pipeline)
 roomex_test(roomex_apps_test
   SOURCES apps/explore_test.cc apps/explore_end_test.cc apps/process_test.cc apps/serve_test.cc apps/feed_test.cc apps/flags_test.cc
+          apps/bench_scale_test.cc
   DEPS roomex_app)
 # The serve/feed tests start the program itself (kill -9 and restart a server).
 target_compile_definitions(roomex_apps_test PRIVATE ROOMEX_BINARY="$<TARGET_FILE:roomex>")

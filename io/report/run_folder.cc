@@ -23,6 +23,7 @@ using nlohmann::json;
 namespace {
 json PoseJson(const Pose2& p) { return {{"x_m", p.x_m}, {"y_m", p.y_m}, {"yaw_rad", p.yaw_rad}}; }
 json XyJson(const Vec2& p) { return json::array({p.x(), p.y()}); }
+}  // namespace
 
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -32,7 +33,6 @@ double Quantile(std::vector<double> v, double q) {
   const double f = pos - i;
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
-}  // namespace
 
 std::map<std::string, TimingSummary> SummarizeTimes(const std::vector<StageTimes>& per_scan) {
   std::map<std::string, std::vector<double>> by_stage;

@@ -27,6 +27,8 @@ struct TimingSummary {
   int samples = 0;
 };
 std::map<std::string, TimingSummary> SummarizeTimes(const std::vector<StageTimes>& per_scan);
+// The q-quantile of `v` (0.5: the median), interpolated between neighbours; 0 if empty.
+double Quantile(std::vector<double> v, double q);
 
 struct RunReport {
   std::string status;                 // "done" or "max_scans"

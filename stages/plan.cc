@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <queue>
 #include <stdexcept>
 
@@ -207,40 +208,49 @@ PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
 }
 
 DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const PlanOptions& options)
-    : grid_(&g) {
-  const int w = g.width();
-  const std::size_t cells = static_cast<std::size_t>(w) * g.height();
+    : grid_(&g), options_(options) {
+  const std::size_t cells = static_cast<std::size_t>(g.width()) * g.height();
   dist_m_.assign(cells, kInfF);
   CellIndex s;
   double start_len_m = 0.0;
   if (!StartCell(g, start, options, &s, &start_len_m)) return;
   start_ok_ = true;
-  const double res = g.resolution_m();
-  const double squeeze_clearance_m =
+  squeeze_clearance_m_ =
       options.squeeze_m > 0.0 ? std::max(g.RequiredClearanceM() - options.squeeze_m, 1e-6) : 0.0;
-  std::priority_queue<QueueItem, std::vector<QueueItem>, std::greater<>> open;
   const std::size_t si = g.Index(s);
   dist_m_[si] = static_cast<float>(start_len_m);
-  open.push({static_cast<double>(dist_m_[si]), si});
-  while (!open.empty()) {
-    const QueueItem top = open.top();
-    open.pop();
-    if (top.f > dist_m_[top.idx]) continue;
-    const CellIndex c{static_cast<int>(top.idx % w), static_cast<int>(top.idx / w)};
+  open_.emplace_back(static_cast<double>(dist_m_[si]), si);
+}
+
+void DistanceField::SettleUntilFinal(std::size_t idx) const {
+  const OccupancyGrid& g = *grid_;
+  const int w = g.width();
+  const double res = g.resolution_m();
+  const std::greater<> later;
+  // Every cell still open is at least open_.front() away: once that is no less than the
+  // cell's tentative distance, no shorter path to it is left to find.
+  while (!open_.empty() && open_.front().first < dist_m_[idx]) {
+    std::pop_heap(open_.begin(), open_.end(), later);
+    const auto [f, at] = open_.back();
+    open_.pop_back();
+    if (f > dist_m_[at]) continue;
+    ++settled_;
+    const CellIndex c{static_cast<int>(at % w), static_cast<int>(at / w)};
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
       double step = kCost[d] * res;
-      if (!Passable(g, n, options)) {
-        if (!(squeeze_clearance_m > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
-              g.DistanceToObstacleM(n) >= squeeze_clearance_m))
+      if (!Passable(g, n, options_)) {
+        if (!(squeeze_clearance_m_ > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
+              g.DistanceToObstacleM(n) >= squeeze_clearance_m_))
           continue;
-        step *= options.squeeze_cost;
+        step *= options_.squeeze_cost;
       }
       const std::size_t ni = g.Index(n);
-      const float nd = static_cast<float>(top.f + step);
+      const float nd = static_cast<float>(f + step);
       if (nd < dist_m_[ni]) {
         dist_m_[ni] = nd;
-        open.push({static_cast<double>(nd), ni});
+        open_.emplace_back(static_cast<double>(nd), ni);
+        std::push_heap(open_.begin(), open_.end(), later);
       }
     }
   }
@@ -249,7 +259,9 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
 double DistanceField::DistanceM(const Vec2& p) const {
   const CellIndex c = grid_->ToCell(p);
   if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
-  return dist_m_[grid_->Index(c)];
+  const std::size_t idx = grid_->Index(c);
+  SettleUntilFinal(idx);
+  return dist_m_[idx];
 }
 
 }  // namespace roomex

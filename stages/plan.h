@@ -64,16 +64,26 @@ PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& go
                     const PlanOptions& options = {});
 
 // Path lengths from `start` to every traversable cell (infinity where unreachable);
-// squeezes (PlanOptions::squeeze_m) count squeeze_cost times their length.
+// squeezes (PlanOptions::squeeze_m) count squeeze_cost times their length. Dijkstra's
+// search runs only as far as the queries need: a query settles cells in order of their
+// distance until its own is final, so that a decision looking near the robot (a 3D view
+// in its room) does not pay for the whole building. The grid must outlive the field and
+// not change while it is used.
 class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
   bool start_ok() const { return start_ok_; }
+  std::size_t cells_settled() const { return settled_; }
 
  private:
+  void SettleUntilFinal(std::size_t idx) const;
   const OccupancyGrid* grid_;
-  std::vector<float> dist_m_;
+  PlanOptions options_;
+  double squeeze_clearance_m_ = 0.0;
+  mutable std::vector<float> dist_m_;
+  mutable std::vector<std::pair<double, std::size_t>> open_;  // a min-heap of (distance, cell)
+  mutable std::size_t settled_ = 0;
   bool start_ok_ = false;
 };
 

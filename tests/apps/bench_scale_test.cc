@@ -12,13 +12,14 @@ namespace roomex::app {
 namespace {
 namespace fs = std::filesystem;
 
-// The smallest scale benchmark: a generated floor of 2 rooms in 2d mode, in its own
-// process: the JSON names the run with its figures, and the plots are written.
+// The smallest scale benchmark: a generated floor of 2 rooms in rooms mode, in its own
+// process: the JSON names the run with its figures and its rooms scored against the
+// floor's true rooms, and the plots are written.
 TEST(BenchScaleTest, ARunOfTheSmallestFloorGivesItsRowAndThePlots) {
   const fs::path out = fs::path(::testing::TempDir()) / "bench_scale_small" / "scale.json";
   fs::remove_all(out.parent_path());
   const std::string src = ROOMEX_SOURCE_DIR;
-  std::vector<std::string> args = {"roomex", "bench", "scale", "--rooms", "2", "--modes", "2d",
+  std::vector<std::string> args = {"roomex", "bench", "scale", "--rooms", "2", "--modes", "rooms",
                                    "--no-office", "--quiet", "--config",
                                    src + "/configs/default.yaml", "--out", out.string()};
   std::vector<char*> argv;
@@ -35,6 +36,8 @@ TEST(BenchScaleTest, ARunOfTheSmallestFloorGivesItsRowAndThePlots) {
   EXPECT_TRUE(r["memory_peak_bytes"].contains("dense_model"));
   EXPECT_GT(r["coverage"].get<double>(), 0.0);
   EXPECT_FALSE(r["coverage_vs_scans"]["points"].empty());
+  EXPECT_EQ(r["room_score"]["true_rooms"].get<int>(), 4);  // 2 offices, a corridor, the spine
+  EXPECT_GT(r["room_score"]["recall_room_mean"].get<double>(), 0.5);
   for (const char* f : {"decision_time.svg", "peak_memory.svg", "coverage_vs_scans.svg"})
     EXPECT_TRUE(fs::exists(out.parent_path() / "scale_figures" / f)) << f;
 }

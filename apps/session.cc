@@ -270,6 +270,7 @@ void Session::Finish(const std::string& status, double path_length_m) {
   report_.memory_peak_bytes = e.peak_memory_bytes();
   report_.dense_tiles_spilled = e.dense().tiles_spilled();
   report_.dense_tiles_reloaded = e.dense().tiles_reloaded();
+  report_.dense_points_saturated = e.dense().points_saturated();
   report_.peak_rss_exploration_mb = PeakRssMb();
   if (session_.export_models && e.dense().size() > 0) {
     io::WriteDenseModel(e.dense(), folder_->ModelPath("dense.ply"), folder_->ModelPath("dense.pcd"));

@@ -119,13 +119,16 @@ int DenseModel::Add(const Scan& scan) {
   return added;
 }
 
-DenseModel::Table DenseModel::Merged(const DenseTileKey& key, const Tile& t) const {
+DenseModel::Table DenseModel::Merged(const std::vector<DenseVoxel>& on_disk, const Table& later) {
   Table merged;
-  if (t.spilled)
-    for (const DenseVoxel& v : store_->Read(key)) merged.Merge(v);
-  for (const DenseVoxel& v : t.table.slots)
+  for (const DenseVoxel& v : on_disk) merged.Merge(v);
+  for (const DenseVoxel& v : later.slots)
     if (v.key != 0) merged.Merge(v);
   return merged;
+}
+
+DenseModel::Table DenseModel::Merged(const DenseTileKey& key, const Tile& t) const {
+  return Merged(t.spilled ? store_->Read(key) : std::vector<DenseVoxel>(), t.table);
 }
 
 void DenseModel::Spill() {
@@ -137,10 +140,7 @@ void DenseModel::Spill() {
     try {
       if (t.spilled) {
         const std::vector<DenseVoxel> on_disk = store_->Read(key);
-        Table merged;
-        for (const DenseVoxel& v : on_disk) merged.Merge(v);
-        for (const DenseVoxel& v : t.table.slots)
-          if (v.key != 0) merged.Merge(v);
+        const Table merged = Merged(on_disk, t.table);
         store_->Write(key, merged.Voxels());
         // The tile's voxels are counted once, as merged.
         size_ = size_ - t.table.size + (merged.size - on_disk.size());

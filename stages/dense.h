@@ -105,7 +105,8 @@ class DenseModel {
     long last_scan = 0;      // the last scan that added to it
   };
   void Spill();
-  Table Merged(const DenseTileKey& key, const Tile& t) const;  // store + table
+  static Table Merged(const std::vector<DenseVoxel>& on_disk, const Table& later);
+  Table Merged(const DenseTileKey& key, const Tile& t) const;  // the tile whole
   void Centroids(const std::vector<DenseVoxel>& voxels, Cloud* out) const;
   DenseOptions options_;
   DenseTileStore* store_ = nullptr;

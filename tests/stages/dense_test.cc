@@ -135,5 +135,18 @@ TEST(DenseModelTest, CentroidsStayExactFarFromTheOrigin) {
   EXPECT_NEAR(c->points[0].z, 1.005, 1e-4);
 }
 
+// A voxel's count stops at 2^20 returns, so that its integer sums cannot overflow: the
+// rest are counted as skipped and the centroid stays where the returns are.
+TEST(DenseModelTest, AVoxelPastItsCountLimitCountsTheReturnsItSkips) {
+  DenseModel d(DenseOptions{});
+  const std::vector<Eigen::Vector3f> pts((1u << 20) + 5, Eigen::Vector3f(0.019f, 0.001f, 0.01f));
+  d.Add(ScanOf(pts, {0, 0, 0}));
+  EXPECT_EQ(d.points_saturated(), 5u);
+  const Cloud::Ptr c = d.ToCloud();
+  ASSERT_EQ(c->size(), 1u);
+  EXPECT_NEAR(c->points[0].x, 0.019, 1e-5);
+  EXPECT_NEAR(c->points[0].y, 0.001, 1e-5);
+}
+
 }  // namespace
 }  // namespace roomex

@@ -1,5 +1,7 @@
 #include "sim/robot.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -27,6 +29,7 @@ GridOptions CollisionGridOptions(const RobotOptions& o) {
   g.robot_radius_m = o.radius_m;
   g.margin_m = 1.0;
   g.clearance_tolerance_m = 0.0;  // the true world is exact: the full radius is kept
+  g.clearance_cap_m = std::max(g.clearance_cap_m, o.radius_m + 2.0 * o.resolution_m);
   return g;
 }
 }  // namespace

@@ -18,6 +18,10 @@ struct GridOptions {
   // passage the robot just drove through can look too narrow by a cell: traversable
   // cells need a clearance above robot_radius_m minus this.
   double clearance_tolerance_m = 0.0;
+  // Clearances are kept up to this distance (farther is stored as this), so that a scan
+  // recomputes them only within this distance of the cells it changed, whatever the size
+  // of the building. Must exceed robot_radius_m.
+  double clearance_cap_m = 2.0;
   // The most cells the grid may hold (about 20 bytes each with the planner's layers):
   // 25 M cells at 0.05 m is 62,500 m^2, e.g. 250 x 250 m. Growing past it is refused.
   double max_cells = 25e6;
@@ -29,6 +33,7 @@ struct GridOptions {
     v("robot_radius_m", robot_radius_m);
     v("margin_m", margin_m);
     v("clearance_tolerance_m", clearance_tolerance_m);
+    v("clearance_cap_m", clearance_cap_m);
     v("max_cells", max_cells);
   }
   void Validate() const;
@@ -56,8 +61,11 @@ class OccupancyGrid {
   void Resize(const Vec2& min_world, const Vec2& max_world);
   void SetFlag(const CellIndex& c, std::uint8_t flag);
 
-  // Recomputes the traversable mask: explored (or any cell, if require_explored is
-  // false), and farther than robot_radius_m from every occupied cell.
+  // Brings the clearance and the traversable mask up to date: traversable is explored
+  // (or any cell, if require_explored is false), and farther than RequiredClearanceM()
+  // from every occupied cell. Only the cells within clearance_cap_m of what changed since
+  // the last call are recomputed (the first call, or a change of require_explored,
+  // recomputes all); the result equals a recomputation of the whole grid.
   void UpdateTraversable(bool require_explored = true);
   bool Traversable(const CellIndex& c) const;
   bool Inside(const CellIndex& c) const;
@@ -68,7 +76,9 @@ class OccupancyGrid {
   std::uint8_t Flags(const CellIndex& c) const {
     return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_ ? flags_[Index(c)] : 0;
   }
-  double DistanceToObstacleM(const CellIndex& c) const;  // after UpdateTraversable
+  // Distance to the nearest occupied cell, at most clearance_cap_m (after
+  // UpdateTraversable).
+  double DistanceToObstacleM(const CellIndex& c) const;
   // Clearance a traversable cell needs: the robot radius less the tolerance.
   double RequiredClearanceM() const;
 
@@ -87,12 +97,25 @@ class OccupancyGrid {
     return static_cast<std::size_t>(c.iy) * width_ + c.ix;
   }
   std::size_t CountFlag(std::uint8_t flag) const;
+  // Cells whose clearance the last UpdateTraversable recomputed (for the benchmarks).
+  std::size_t last_update_cells() const { return last_update_cells_; }
   std::size_t MemoryBytes() const {
     return flags_.capacity() + clearance_m_.capacity() * sizeof(float) + traversable_.capacity();
   }
 
  private:
+  // A rectangle of cells, [x0, x1) x [y0, y1).
+  struct CellRect {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool Empty() const { return x1 <= x0 || y1 <= y0; }
+    void Extend(int x, int y);
+  };
   void EnsureContains(const Vec2& min_world, const Vec2& max_world);
+  void Changed(std::uint8_t old_flags, std::uint8_t new_flags, int ix, int iy);
+  // Recomputes the clearance of the cells of `r` from the occupied cells within
+  // clearance_cap_m of it, and the traversable mask of `r`.
+  void RecomputeClearance(const CellRect& r);
+  void RecomputeTraversable(const CellRect& r);
   GridOptions options_;
   Vec2 origin_ = Vec2::Zero();  // world position of cell (0, 0)'s lower-left corner
   int width_ = 0;
@@ -100,6 +123,13 @@ class OccupancyGrid {
   std::vector<std::uint8_t> flags_;
   std::vector<float> clearance_m_;  // distance to nearest occupied cell
   std::vector<std::uint8_t> traversable_;
+  // What changed since the last UpdateTraversable: cells newly occupied, cells newly
+  // explored, and the cells a growth added (their clearance is not known yet).
+  CellRect new_occupied_, new_explored_;
+  std::vector<CellRect> new_cells_;
+  bool layers_valid_ = false;  // clearance_m_ and traversable_ match the grid's layout
+  bool last_require_explored_ = true;
+  std::size_t last_update_cells_ = 0;
 };
 
 }  // namespace roomex

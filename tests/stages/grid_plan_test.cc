@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "stages/grid.h"
 #include "stages/plan.h"
@@ -38,6 +41,76 @@ TEST(GridTest, GrowingKeepsWhatWasMarked) {
   EXPECT_TRUE(g.Occupied(g.ToCell({1.0, 1.0})));
   EXPECT_TRUE(g.Occupied(g.ToCell({-20.0, 15.0})));
   EXPECT_EQ(g.CountFlag(OccupancyGrid::kOccupied), before + 1);
+}
+
+// The clearance a whole-grid recomputation gives: the distance from each cell centre to
+// the nearest occupied cell centre, capped.
+void ExpectClearanceAsRecomputed(const OccupancyGrid& g, int step) {
+  std::vector<CellIndex> occupied;
+  for (int y = 0; y < g.height(); ++y)
+    for (int x = 0; x < g.width(); ++x)
+      if (g.Occupied({x, y})) occupied.push_back({x, y});
+  const double cap = g.options().clearance_cap_m;
+  int wrong = 0;
+  for (int y = 0; y < g.height(); ++y)
+    for (int x = 0; x < g.width(); ++x) {
+      double best = cap;
+      for (const CellIndex& o : occupied)
+        best = std::min(best, g.resolution_m() * std::hypot(o.ix - x, o.iy - y));
+      const bool traversable =
+          g.Explored({x, y}) && !g.Occupied({x, y}) && best > g.RequiredClearanceM();
+      if (std::abs(g.DistanceToObstacleM({x, y}) - best) > 1e-4 ||
+          g.Traversable({x, y}) != traversable) {
+        if (++wrong <= 3)
+          ADD_FAILURE() << "step " << step << " cell (" << x << ", " << y << "): clearance "
+                        << g.DistanceToObstacleM({x, y}) << " instead of " << best;
+      }
+    }
+  EXPECT_EQ(wrong, 0) << "step " << step;
+}
+
+TEST(GridTest, UpdatingOnlyWhatAScanChangedGivesTheClearanceOfAWholeRecomputation) {
+  GridOptions o;
+  o.resolution_m = 0.1;
+  o.margin_m = 0.5;  // small, so that the grid grows often, in every direction
+  o.clearance_cap_m = 1.0;
+  OccupancyGrid g(o);
+  std::uint32_t seed = 7;
+  auto uniform = [&seed](double lo, double hi) {
+    seed = seed * 1664525u + 1013904223u;
+    return lo + (hi - lo) * (seed >> 8) / double(1u << 24);
+  };
+  Vec2 at(0.0, 0.0);
+  for (int step = 0; step < 12; ++step) {
+    // A "scan" a few metres on: an explored box around it and a few walls and blobs.
+    at += Vec2(uniform(-3.0, 3.0), uniform(-3.0, 3.0));
+    const double hx = uniform(1.0, 3.0), hy = uniform(1.0, 3.0);
+    g.MarkExplored({{{at.x() - hx, at.y() - hy}, {at.x() + hx, at.y() - hy},
+                     {at.x() + hx, at.y() + hy}, {at.x() - hx, at.y() + hy}}});
+    std::vector<Vec2> points;
+    for (int k = 0; k < 40; ++k) points.push_back(at + Vec2(uniform(-hx, hx), hy));
+    for (int k = 0; k < 10; ++k) points.push_back(at + Vec2(uniform(-hx, hx), uniform(-hy, hy)));
+    g.MarkOccupied(points);
+    g.UpdateTraversable();
+    ExpectClearanceAsRecomputed(g, step);
+  }
+}
+
+TEST(GridTest, ANewObstacleRecomputesOnlyTheCellsWithinTheClearanceCapOfIt) {
+  OccupancyGrid g(GridOptions{});  // 0.05 m cells, cap 2 m
+  g.MarkExplored({{{0, 0}, {60, 0}, {60, 60}, {0, 60}}});
+  g.MarkOccupied({{1.0, 1.0}});
+  g.UpdateTraversable();
+  const std::size_t cells = static_cast<std::size_t>(g.width()) * g.height();
+  EXPECT_EQ(g.last_update_cells(), cells) << "the first update computes the whole grid";
+  g.MarkOccupied({{30.0, 30.0}});
+  g.UpdateTraversable();
+  // The point's cell grown by the cap on each side for the cells that can change, and by
+  // the cap again for the obstacles that can be nearest to them: 161 x 161 cells.
+  EXPECT_LE(g.last_update_cells(), 161u * 161u);
+  EXPECT_GT(g.last_update_cells(), 0u);
+  EXPECT_NEAR(g.DistanceToObstacleM(g.ToCell({31.0, 30.0})), 1.0, 0.06);
+  EXPECT_NEAR(g.DistanceToObstacleM(g.ToCell({40.0, 30.0})), 2.0, 1e-6) << "capped";
 }
 
 TEST(GridTest, MarksTheInsideOfAPolygonExplored) {

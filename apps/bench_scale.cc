@@ -74,8 +74,9 @@ std::vector<std::string> ParseModes(const std::string& s) {
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    if (item != "rooms" && item != "2d" && item != "global3d")
-      throw std::invalid_argument("--modes: '" + item + "' is not rooms, 2d or global3d");
+    if (item != "rooms" && item != "rooms_seen" && item != "2d" && item != "global3d")
+      throw std::invalid_argument("--modes: '" + item +
+                                  "' is not rooms, rooms_seen, 2d or global3d");
     v.push_back(item);
   }
   if (v.empty()) throw std::invalid_argument("--modes: empty list");
@@ -252,7 +253,9 @@ int BenchScale(int argc, char** argv) {
       .Required()
       .Value("--rooms", "N,N,...", "generated building sizes (default 4,16,64,256)",
              [&](const std::string& v) { a.rooms = ParseIntList(v); })
-      .Value("--modes", "M,M,...", "modes to run (default rooms,2d,global3d)",
+      .Value("--modes", "M,M,...",
+             "modes to run (default rooms,2d,global3d; rooms_seen: rooms with the paper's "
+             "nbv3d.criterion seen)",
              [&](const std::string& v) { a.modes = ParseModes(v); })
       .Switch("--no-office", "skip the bundled office", &a.office, false)
       .Int("--seed", "S", "seed of the generated floors (default 1)", 0, 4294967295L, &a.seed)
@@ -304,8 +307,11 @@ int BenchScale(int argc, char** argv) {
         ExploreArgs e;
         e.world_path = b.world;
         e.config_path = a.config;
-        e.mode = mode == "rooms" ? ExploreMode::kRooms : mode == "2d" ? ExploreMode::k2d
-                                                                      : ExploreMode::kGlobal3d;
+        e.mode = mode == "rooms" || mode == "rooms_seen" ? ExploreMode::kRooms
+                 : mode == "2d"                          ? ExploreMode::k2d
+                                                         : ExploreMode::kGlobal3d;
+        // rooms_seen: the rooms mode with the paper's criterion, for the comparison.
+        if (mode == "rooms_seen") e.criterion = Nbv3dOptions::Criterion::kSeen;
         e.out_dir = (runs / (b.name + "_" + mode)).string();
         e.force = true;
         e.figure_per_scan = false;
@@ -459,6 +465,23 @@ int BenchScale(int argc, char** argv) {
       for (const auto& p : r.curve["points"]) s.points.emplace_back(p[0].get<double>(), p[1].get<double>());
       cov_chart.series.push_back(s);
     }
+    // The office's coverage against the tolerance, per mode, and the oracle's.
+    io::LineChart tol_chart{"office: coverage of the true surfaces against the tolerance",
+                            "tolerance (m)", "covered fraction", true, false, {}};
+    auto curve_of = [](const Json& c) {
+      std::vector<std::pair<double, double>> pts;
+      if (c.is_array())
+        for (const auto& p : c) pts.emplace_back(p["tolerance_m"].get<double>(), p["coverage"].get<double>());
+      return pts;
+    };
+    for (const Row& r : rows) {
+      if (!r.ran || r.building.name != "office" || !r.report.contains("coverage_curve")) continue;
+      if (tol_chart.series.empty() && r.report.contains("coverage_oracle_curve"))
+        tol_chart.series.push_back({"oracle", curve_of(r.report["coverage_oracle_curve"]), true});
+      tol_chart.series.push_back({r.mode, curve_of(r.report["coverage_curve"])});
+    }
+    if (!tol_chart.series.empty())
+      io::WriteFileAtomic((figures / "coverage_vs_tolerance.svg").string(), io::LineChartSvg(tol_chart));
     io::WriteFileAtomic((figures / "decision_time.svg").string(), io::LineChartSvg(time_chart));
     io::WriteFileAtomic((figures / "peak_memory.svg").string(), io::LineChartSvg(rss_chart));
     io::WriteFileAtomic((figures / "coverage_vs_scans.svg").string(), io::LineChartSvg(cov_chart));

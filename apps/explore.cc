@@ -22,6 +22,8 @@
 #include "apps/world.h"
 #include "io/config/config.h"
 #include "io/formats/model_export.h"
+#include "io/formats/atomic_file.h"
+#include "io/report/chart.h"
 #include "io/report/svg.h"
 #include "io/report/voxel_figure.h"
 #include "sim/ground_truth.h"
@@ -142,6 +144,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   if (args.mode) options.explore.mode = *args.mode;
   if (args.max_scans) options.explore.max_scans = *args.max_scans;
   if (args.rooms_in_3d) options.explore.rooms_in_3d = *args.rooms_in_3d;
+  if (args.criterion) options.nbv3d.criterion = *args.criterion;
   options.Validate();
 
   ExploreOutcome out;
@@ -228,7 +231,8 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   // Coverage of the true surfaces (simulation only), and the oracle's.
   if (args.score_coverage && dense.size() > 0) {
     sim::CoverageOptions coverage = args.coverage;
-    coverage.tolerance_m = args.coverage_tolerance_m.value_or(2.0 * options.voxel.voxel_size_m);
+    // Two edges of the dense model's voxel: the scale at which the model is complete.
+    coverage.tolerance_m = args.coverage_tolerance_m.value_or(2.0 * options.dense.voxel_size_m);
     if (std::find(coverage.curve_tolerances_m.begin(), coverage.curve_tolerances_m.end(),
                   coverage.tolerance_m) == coverage.curve_tolerances_m.end())
       coverage.curve_tolerances_m.push_back(coverage.tolerance_m);
@@ -274,8 +278,32 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
         report.oracle_positions = static_cast<int>(oracle.positions_xy.size());
       }
     }
-    sim::WriteCoverageFigure(session.folder().FigurePath("coverage.png"), world, samples, scorer.Covered(),
-                             scan_positions, have_oracle ? oracle.covered : std::vector<std::uint8_t>{});
+    const std::vector<std::uint8_t> seeable =
+        have_oracle ? oracle.covered : std::vector<std::uint8_t>{};
+    const std::vector<std::uint8_t> covered = scorer.Covered();
+    sim::WriteCoverageFigure(session.folder().FigurePath("coverage.png"), world, samples, covered,
+                             scan_positions, seeable);
+    // Where the surface is missed, room by room, and the coverage at every tolerance.
+    std::vector<io::ShadedRoom> shaded;
+    for (const sim::RoomCoverage& c :
+         sim::CoverageByRoom(world.rooms, samples, covered, seeable, world.wall_height_m)) {
+      report.coverage_by_room.push_back({c.name, c.samples, c.coverage, c.of_oracle});
+      for (const sim::TrueRoom& t : world.rooms)
+        if (t.name == c.name) shaded.push_back({c.name, t.polygon, have_oracle ? c.of_oracle : c.coverage});
+    }
+    char title[160];
+    std::snprintf(title, sizeof(title), "surface covered at %.2f m, per room%s", coverage.tolerance_m,
+                  have_oracle ? ", of what the oracle covers" : "");
+    if (!shaded.empty())
+      io::WriteRoomShareSvg(session.folder().FigurePath("coverage_rooms.svg"), title, shaded);
+    io::LineChart chart;
+    chart.title = "coverage of the true surfaces against the tolerance";
+    chart.x_label = "tolerance (m)";
+    chart.y_label = "covered fraction";
+    chart.log_x = true;
+    chart.series.push_back({std::string(ToString(options.explore.mode)), report.coverage_curve});
+    if (have_oracle) chart.series.push_back({"oracle", report.coverage_oracle_curve, true});
+    io::WriteFileAtomic(session.folder().FigurePath("coverage_curve.svg"), io::LineChartSvg(chart));
   }
   report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -298,8 +326,19 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     if (report.coverage_oracle > 0)
       progress << " of oracle " << report.coverage_oracle << " ("
                << std::setprecision(1) << 100.0 * report.coverage / report.coverage_oracle << "%)";
+    progress << " at " << std::setprecision(2) << report.coverage_tolerance_m << " m";
     progress << std::setprecision(1) << ", peak RSS " << report.peak_rss_mb << " MiB, voxel model peak "
              << report.voxel_model_peak_bytes / 1024.0 << " KiB";
+    if (!report.coverage_by_room.empty()) {
+      progress << "\n  worst rooms:";
+      for (std::size_t i = 0; i < std::min<std::size_t>(3, report.coverage_by_room.size()); ++i) {
+        const io::RunReport::RoomCoverage& c = report.coverage_by_room[i];
+        progress << " " << c.name << " " << std::setprecision(0)
+                 << 100.0 * (c.of_oracle >= 0 ? c.of_oracle : c.coverage) << "%";
+      }
+      progress << (report.coverage_oracle > 0 ? " of the oracle's" : "")
+               << " (figures/coverage_rooms.svg)";
+    }
   }
   if (!args.quiet)
     progress << "\n  report: " << (fs::path(args.out_dir) / "report.json").string()
@@ -343,6 +382,13 @@ int Explore(int argc, char** argv) {
       .Choice("--mode", "rooms: 2D between rooms, 3D inside; 2d: the 2D planner alone; "
                         "global3d: one 3D model of all (default: the config's)",
               ExploreModeChoices(), &a.mode)
+      .Choice("--criterion", "when a room's 3D phase is done: seen (the paper's: no view "
+                             "sees V_min unseen voxels) or density (nor samples V_min "
+                             "surface voxels at nbv3d.target_spacing_m; default: the config's)",
+              std::vector<std::pair<std::string, Nbv3dOptions::Criterion>>{
+                  {"seen", Nbv3dOptions::Criterion::kSeen},
+                  {"density", Nbv3dOptions::Criterion::kDensity}},
+              &a.criterion)
       .String("--out", "DIR", "run folder (default runs/<timestamp>, runs/latest links it)",
               &a.out_dir)
       .Switch("--force", "overwrite a run folder that already holds files", &a.force, true)
@@ -358,7 +404,7 @@ int Explore(int argc, char** argv) {
               false)
       .Double("--coverage-tolerance", "M",
               "metres: a true surface sample within M of the model is covered (default 2 "
-              "voxel edges of the room model)",
+              "voxel edges of the dense model, 0.04 m)",
               {0.0, 1.0, /*lo_open=*/true}, &a.coverage_tolerance_m)
       .Switch("--quiet", "no progress lines", &a.quiet);
   if (!f.Parse(argc, argv, 2)) return 0;

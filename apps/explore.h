@@ -18,6 +18,7 @@ struct ExploreArgs {
   std::optional<ExploreMode> mode;     // overrides the config
   std::optional<int> max_scans;        // overrides the config
   std::optional<bool> rooms_in_3d;     // overrides the config
+  std::optional<Nbv3dOptions::Criterion> criterion;  // overrides nbv3d.criterion
   std::string out_dir;                 // the run folder
   bool force = false;                  // overwrite a run folder that holds files
   std::string latest_link;             // symlink to the run folder ("" = none)
@@ -28,7 +29,7 @@ struct ExploreArgs {
   bool score_coverage = true;          // sample the true surfaces, score the dense model
   bool oracle = true;                  // and the oracle (scans from every reachable spot)
   std::string oracle_cache_dir = "runs/.oracle";  // "" = recompute every time
-  // Coverage tolerance: "2 voxel edges" of the room model (2 x voxel.voxel_size_m)
+  // Coverage tolerance: 2 voxel edges of the dense model (2 x dense.voxel_size_m, 0.04 m)
   // unless set; the curve adds finer and coarser tolerances.
   std::optional<double> coverage_tolerance_m;
   sim::CoverageOptions coverage;

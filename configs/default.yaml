@@ -29,7 +29,7 @@ sensor: scanner360
 # polygon:
 
 # grid: occupancy grid of the explored map for path planning.
-#   resolution_m, robot_radius_m, margin_m, clearance_tolerance_m, max_cells
+#   resolution_m, robot_radius_m, margin_m, clearance_tolerance_m, clearance_cap_m, max_cells
 # grid:
 
 # plan: shortest paths on the grid.
@@ -61,8 +61,10 @@ sensor: scanner360
 #   shape (cylinder | box), radius_m, length_m, width_m, height_m, floor_clearance_m
 # body:
 
-# nbv3d: the 3D next best view (V_min = min_visible_voxels).
-#   min_visible_voxels, candidate_step_m, max_view_range_m, headings, revisit_radius_m,
+# nbv3d: the 3D next best view; criterion seen (the paper's, V_min = min_visible_voxels)
+# or density (surface sampled at target_spacing_m, V_min = min_density_gain).
+#   criterion (seen | density), target_spacing_m, min_visible_voxels, min_density_gain,
+#   candidate_step_m, coarse_step_m, max_view_range_m, headings, revisit_radius_m,
 #   threads
 # nbv3d:
 

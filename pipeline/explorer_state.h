@@ -35,7 +35,9 @@ struct RoomProgress {
   int unseen_at_start = -1;       // U when its model was built
   int unseen_at_end = -1;         // U when it was closed
   int potential_seen_at_end = -1; // PS when it was closed (union over all candidates)
-  int best_visible_at_end = -1;   // frontier voxels the best single candidate saw then
+  int best_visible_at_end = -1;   // the best single candidate's gain then (V_min applies)
+  int undersampled_at_end = -1;   // density criterion: surface voxels not sampled finely
+  int surface_at_end = -1;        // enough when it was closed, of this many
   std::size_t model_bytes = 0;    // its voxel model's memory when it was closed
   ClosedBecause closed_because = ClosedBecause::kOpen;
 };

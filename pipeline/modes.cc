@@ -18,7 +18,7 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 // there: that space is free even where no beam looked).
 void IntegrateIntoModel(const PipelineOptions& o, const Scan& scan, ExplorerState* s) {
   if (!s->model) return;
-  s->model->Integrate(scan);
+  s->model->Integrate(scan, o.sensor.AngularStepRad());
   s->model->ClearCylinder(scan.T_world_sensor.translation().head<2>(), o.body.radius_m,
                           o.body.floor_clearance_m, o.body.height_m);
   s->peak_voxel_bytes = std::max(s->peak_voxel_bytes, s->model->MemoryBytes());
@@ -195,6 +195,8 @@ class RoomsMode : public ModePolicy {
     p.unseen_at_end = last.unseen;
     p.potential_seen_at_end = last.potential_seen;
     p.best_visible_at_end = last.best_visible;
+    p.undersampled_at_end = last.undersampled;
+    p.surface_at_end = last.surface;
     p.model_bytes = s->model->MemoryBytes();
     p.scans_integrated = s->model->scans_integrated();
     p.closed_because = why;

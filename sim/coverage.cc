@@ -12,6 +12,10 @@
 // threads and the oracle's scans give the same answer in any order.
 #include "sim/coverage.h"
 
+#include <stdexcept>
+
+#include "stages/ring.h"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -324,5 +328,48 @@ std::vector<std::uint8_t> CoverageScorer::CoveredAt(double tolerance_m) const {
 }
 
 std::vector<std::uint8_t> CoverageScorer::Covered() const { return CoveredAt(options_.tolerance_m); }
+
+std::vector<RoomCoverage> CoverageByRoom(const std::vector<TrueRoom>& rooms,
+                                         const SurfaceSamples& samples,
+                                         const std::vector<std::uint8_t>& covered,
+                                         const std::vector<std::uint8_t>& seeable,
+                                         double wall_height_m) {
+  if (covered.size() != samples.size() || (!seeable.empty() && seeable.size() != samples.size()))
+    throw std::invalid_argument("CoverageByRoom: per-sample flags do not match the samples");
+  std::vector<RoomCoverage> out(rooms.size());
+  std::vector<int> hits(rooms.size(), 0), seen_hits(rooms.size(), 0);
+  for (std::size_t r = 0; r < rooms.size(); ++r) {
+    out[r].name = rooms[r].name;
+    if (!seeable.empty()) out[r].seeable = 0;
+  }
+  constexpr double kInto = 0.05;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Eigen::Vector3d p = (samples.points[i] + kInto * samples.normals[i]).cast<double>();
+    if (p.z() < 0.0 || p.z() > wall_height_m) continue;
+    for (std::size_t r = 0; r < rooms.size(); ++r) {
+      if (!PointInRing(rooms[r].polygon, p.head<2>())) continue;
+      ++out[r].samples;
+      hits[r] += covered[i] != 0;
+      if (!seeable.empty() && seeable[i]) {
+        ++out[r].seeable;
+        seen_hits[r] += covered[i] != 0;
+      }
+      break;
+    }
+  }
+  std::vector<RoomCoverage> kept;
+  for (std::size_t r = 0; r < rooms.size(); ++r) {
+    if (out[r].samples == 0) continue;
+    out[r].coverage = double(hits[r]) / out[r].samples;
+    if (out[r].seeable > 0) out[r].of_oracle = double(seen_hits[r]) / out[r].seeable;
+    kept.push_back(out[r]);
+  }
+  std::stable_sort(kept.begin(), kept.end(), [](const RoomCoverage& a, const RoomCoverage& b) {
+    const double ka = a.of_oracle >= 0 ? a.of_oracle : a.coverage;
+    const double kb = b.of_oracle >= 0 ? b.of_oracle : b.coverage;
+    return ka < kb;
+  });
+  return kept;
+}
 
 }  // namespace roomex::sim

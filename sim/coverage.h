@@ -78,4 +78,23 @@ class CoverageScorer {
   std::size_t points_added_ = 0;
 };
 
+// Coverage of the surfaces of one true room: the samples whose face looks into it (the
+// sample moved 5 cm along its normal lies in the room's polygon, between the floor and
+// the ceiling).
+struct RoomCoverage {
+  std::string name;
+  int samples = 0;            // samples of the room's surfaces
+  double coverage = 0.0;      // covered fraction of them
+  int seeable = -1;           // of them, what the oracle covers (-1 without an oracle)
+  double of_oracle = -1.0;    // covered among those, over seeable (-1 without an oracle)
+};
+// One entry per room with at least one sample, worst first (by of_oracle when the oracle
+// is given, else by coverage). `covered` (and `seeable`, when not empty) are per sample,
+// in SurfaceSamples order. Throws std::invalid_argument on mismatched sizes.
+std::vector<RoomCoverage> CoverageByRoom(const std::vector<TrueRoom>& rooms,
+                                         const SurfaceSamples& samples,
+                                         const std::vector<std::uint8_t>& covered,
+                                         const std::vector<std::uint8_t>& seeable,
+                                         double wall_height_m);
+
 }  // namespace roomex::sim

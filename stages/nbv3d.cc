@@ -1,6 +1,7 @@
 #include "stages/nbv3d.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -18,6 +19,10 @@ const char* ToString(Candidate3d::Status s) {
   return "?";
 }
 
+const char* ToString(Nbv3dOptions::Criterion c) {
+  return c == Nbv3dOptions::Criterion::kSeen ? "seen" : "density";
+}
+
 const char* ToString(Nbv3dResult::Outcome o) {
   switch (o) {
     case Nbv3dResult::Outcome::kView: return "view";
@@ -29,8 +34,12 @@ const char* ToString(Nbv3dResult::Outcome o) {
 }
 
 void Nbv3dOptions::Validate() const {
+  if (!(target_spacing_m > 0.0 && target_spacing_m <= 1.0))
+    throw std::invalid_argument("nbv3d.target_spacing_m: must be in (0, 1] m");
   if (min_visible_voxels < 0)
     throw std::invalid_argument("nbv3d.min_visible_voxels: must be >= 0");
+  if (min_density_gain < 0)
+    throw std::invalid_argument("nbv3d.min_density_gain: must be >= 0");
   if (!(candidate_step_m > 0.0 && candidate_step_m <= 5.0))
     throw std::invalid_argument("nbv3d.candidate_step_m: must be in (0, 5] m");
   if (!(max_view_range_m >= 0.0))
@@ -39,6 +48,8 @@ void Nbv3dOptions::Validate() const {
     throw std::invalid_argument("nbv3d.headings: must be in [1, 360]");
   if (!(revisit_radius_m >= 0.0))
     throw std::invalid_argument("nbv3d.revisit_radius_m: must be >= 0");
+  if (!(coarse_step_m >= 0.0 && coarse_step_m <= 5.0))
+    throw std::invalid_argument("nbv3d.coarse_step_m: must be in [0, 5] m");
   if (threads < 1 || threads > 64)
     throw std::invalid_argument("nbv3d.threads: must be in [1, 64]");
 }
@@ -62,6 +73,18 @@ Nbv3d::Nbv3d(const Nbv3dOptions& options, const SensorOptions& sensor,
   range_m_ = options_.max_view_range_m > 0.0
                  ? std::min(options_.max_view_range_m, sensor_.max_range_m)
                  : sensor_.max_range_m;
+  angular_step_rad_ = sensor_.AngularStepRad();
+}
+
+bool Nbv3d::Gains(const VoxelModel& model, const Eigen::Vector3d& sensor_world, double yaw_rad,
+                  const Target& t) const {
+  if (t.normal.isZero()) return Visible(model, sensor_world, yaw_rad, t.voxel);
+  // An undersampled surface: near enough for the spacing before any ray is walked.
+  const double r = (t.centre_world - sensor_world).norm();
+  if (r * angular_step_rad_ > options_.target_spacing_m) return false;
+  return SampleSpacingM(sensor_world, t.centre_world, t.normal, angular_step_rad_) <=
+             options_.target_spacing_m &&
+         Visible(model, sensor_world, yaw_rad, t.voxel);
 }
 
 bool Nbv3d::InFieldOfView(const Eigen::Vector3d& d, double yaw_rad, double slack_rad) const {
@@ -142,6 +165,25 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
         }
       }
   out.frontier = static_cast<int>(out.frontier_voxels.size());
+  std::vector<Target> targets;
+  for (const VoxelIndex& v : out.frontier_voxels)
+    targets.push_back({v, model.Center(v), Eigen::Vector3d::Zero()});
+  if (options_.criterion == Nbv3dOptions::Criterion::kDensity) {
+    for (int z = 0; z < dims.z(); ++z)
+      for (int y = 0; y < dims.y(); ++y)
+        for (int x = 0; x < dims.x(); ++x) {
+          if (!model.InFootprint(x, y) || model.State(x, y, z) != VoxelState::kOccupied) continue;
+          const VoxelIndex v(x, y, z);
+          const Eigen::Vector3d n = model.SurfaceNormal(v);
+          if (n.isZero()) continue;
+          ++out.surface;
+          if (model.BestSpacingM(v) <= options_.target_spacing_m) continue;
+          out.undersampled_voxels.push_back(v);
+          targets.push_back({v, model.Center(v), n});
+        }
+    out.undersampled = static_cast<int>(out.undersampled_voxels.size());
+  }
+  const int n_targets = static_cast<int>(targets.size());
 
   // Candidates at scanner height.
   const int layer = model.Layer(sensor_.mount_height_m);
@@ -179,22 +221,24 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
     }
   out.potential_positions = static_cast<int>(out.candidates.size());
 
-  // Score every candidate against every frontier voxel, in parallel over candidates.
+  // Score candidates against every target, in parallel over candidates: first those on
+  // a lattice coarse_step_m apart, then every candidate within that step of the best
+  // few of them (the gain changes little over a step: this finds the best at a fraction
+  // of the cost); with coarse_step_m at or below candidate_step_m, every candidate.
   const int workers =
       std::max(1, std::min(options_.threads, static_cast<int>(out.candidates.size())));
-  std::vector<std::vector<std::uint8_t>> seen(workers,
-                                              std::vector<std::uint8_t>(out.frontier, 0));
-  auto score = [&](int w) {
-    std::vector<std::uint8_t> mine(out.frontier);
-    for (std::size_t i = w; i < out.candidates.size(); i += workers) {
-      Candidate3d& c = out.candidates[i];
+  std::vector<std::vector<std::uint8_t>> seen(workers, std::vector<std::uint8_t>(n_targets, 0));
+  auto score = [&](const std::vector<int>& which, int w) {
+    std::vector<std::uint8_t> mine(n_targets);
+    for (std::size_t k = w; k < which.size(); k += workers) {
+      Candidate3d& c = out.candidates[which[k]];
       int best_count = -1;
       for (int h = 0; h < headings; ++h) {
         const double yaw = headings == 1 ? 0.0 : -M_PI + 2 * M_PI * h / headings;
         std::fill(mine.begin(), mine.end(), 0);
         int count = 0;
-        for (int f = 0; f < out.frontier; ++f)
-          if (Visible(model, c.sensor_world, yaw, out.frontier_voxels[f])) {
+        for (int f = 0; f < n_targets; ++f)
+          if (Gains(model, c.sensor_world, yaw, targets[f])) {
             mine[f] = 1;
             ++count;
           }
@@ -202,40 +246,66 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
           best_count = count;
           c.yaw_rad = yaw;
         }
-        for (int f = 0; f < out.frontier; ++f) seen[w][f] |= mine[f];
+        for (int f = 0; f < n_targets; ++f) seen[w][f] |= mine[f];
       }
       c.visible = std::max(0, best_count);
+      c.scored = true;
     }
   };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(score, w);
-  if (!out.candidates.empty()) score(0);
-  for (std::thread& t : pool) t.join();
-  for (int f = 0; f < out.frontier; ++f) {
+  auto score_all = [&](const std::vector<int>& which) {
+    std::vector<std::thread> pool;
+    for (int w = 1; w < workers; ++w) pool.emplace_back(score, std::cref(which), w);
+    score(which, 0);
+    for (std::thread& t : pool) t.join();
+  };
+  auto better = [&](int a, int b) {  // a before b: more gain, then the shorter path
+    const Candidate3d &ca = out.candidates[a], &cb = out.candidates[b];
+    return ca.visible > cb.visible || (ca.visible == cb.visible && ca.path_m < cb.path_m);
+  };
+  const int coarse = static_cast<int>(std::lround(options_.coarse_step_m / model.voxel_size_m()));
+  std::vector<int> first, then;
+  for (int i = 0; i < static_cast<int>(out.candidates.size()); ++i) {
+    const VoxelIndex& v = out.candidates[i].voxel;
+    (coarse <= stride || (v.x() % coarse == 0 && v.y() % coarse == 0) ? first : then).push_back(i);
+  }
+  if (first.empty()) first.swap(then);
+  score_all(first);
+  if (!then.empty()) {
+    std::sort(first.begin(), first.end(), better);
+    first.resize(std::min<std::size_t>(first.size(), 3));
+    std::vector<int> near;
+    for (int i : then)
+      for (int b : first)
+        if ((out.candidates[i].voxel - out.candidates[b].voxel).head<2>().cwiseAbs().maxCoeff() <
+            coarse) {
+          near.push_back(i);
+          break;
+        }
+    score_all(near);
+  }
+  for (int f = 0; f < n_targets; ++f) {
     bool any = false;
     for (int w = 0; w < workers; ++w) any |= seen[w][f] != 0;
     out.potential_seen += any;
   }
 
   for (std::size_t i = 0; i < out.candidates.size(); ++i) {
-    const Candidate3d& c = out.candidates[i];
-    if (out.best < 0 || c.visible > out.candidates[out.best].visible ||
-        (c.visible == out.candidates[out.best].visible &&
-         c.path_m < out.candidates[out.best].path_m))
-      out.best = static_cast<int>(i);
+    if (!out.candidates[i].scored) continue;
+    if (out.best < 0 || better(static_cast<int>(i), out.best)) out.best = static_cast<int>(i);
+    ++out.scored;
   }
   out.best_visible = out.best >= 0 ? out.candidates[out.best].visible : 0;
   if (out.best < 0) {
     out.room_done = true;
     out.outcome = Nbv3dResult::Outcome::kNoCandidate;
-  } else if (out.best_visible < options_.min_visible_voxels) {
+  } else if (out.best_visible < options_.VMin()) {
     out.room_done = true;
     out.outcome = Nbv3dResult::Outcome::kBelowVmin;
   } else {
     out.outcome = Nbv3dResult::Outcome::kView;
     const Candidate3d& b = out.candidates[out.best];
-    for (const VoxelIndex& f : out.frontier_voxels)
-      if (Visible(model, b.sensor_world, b.yaw_rad, f)) out.seen_by_best.push_back(f);
+    for (const Target& t : targets)
+      if (Gains(model, b.sensor_world, b.yaw_rad, t)) out.seen_by_best.push_back(t.voxel);
   }
   return out;
 }

@@ -4,6 +4,11 @@
 // candidate is the number of frontier voxels it sees: unseen voxels of the footprint with
 // an empty 6-neighbour, within the sensor's range and field of view, every voxel on the
 // ray empty. The room is done when no candidate sees V_min of them.
+// With the density criterion, a candidate also scores the undersampled surface voxels
+// (occupied, no scan has yet sampled them as finely as target_spacing_m) that it would
+// sample finely enough: seen at a range and incidence whose point spacing
+// (SampleSpacingM) is at most target_spacing_m. V_min (min_density_gain) applies to the
+// sum.
 #pragma once
 
 #include <vector>
@@ -16,8 +21,18 @@
 namespace roomex {
 
 struct Nbv3dOptions {
-  int min_visible_voxels = 15;      // V_min: below this the room is done
+  enum class Criterion {
+    kSeen,     // the paper's: a voxel is done once any ray has touched it
+    kDensity,  // a surface voxel is done once a scan sampled it at target_spacing_m
+  };
+  Criterion criterion = Criterion::kDensity;
+  double target_spacing_m = 0.09;   // density criterion: the point spacing that is enough
+  int min_visible_voxels = 15;      // V_min (seen): below this the room is done
+  int min_density_gain = 80;        // V_min (density): a gain in voxels of 0.04 m^2 each
   double candidate_step_m = 0.2;    // candidate spacing (a multiple of the voxel edge)
+  // Candidates are scored on a lattice this far apart first, then around its best three
+  // at candidate_step_m; at or below candidate_step_m (0), every candidate is scored.
+  double coarse_step_m = 0.6;
   double max_view_range_m = 0.0;    // count voxels up to this range; 0 = sensor range
   int headings = 8;                 // headings tried when the sensor sees < 360 degrees
   double revisit_radius_m = 0.3;    // candidates this close to a scan position are spent
@@ -26,15 +41,25 @@ struct Nbv3dOptions {
   // that the list covers the whole struct).
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
+    v("criterion", criterion);
+    v("target_spacing_m", target_spacing_m);
     v("min_visible_voxels", min_visible_voxels);
+    v("min_density_gain", min_density_gain);
     v("candidate_step_m", candidate_step_m);
+    v("coarse_step_m", coarse_step_m);
     v("max_view_range_m", max_view_range_m);
     v("headings", headings);
     v("revisit_radius_m", revisit_radius_m);
     v("threads", threads);
   }
   void Validate() const;            // throws std::invalid_argument naming the field
+  // The V_min of the criterion in use.
+  int VMin() const { return criterion == Criterion::kDensity ? min_density_gain : min_visible_voxels; }
 };
+inline std::vector<EnumChoice<Nbv3dOptions::Criterion>> EnumChoices(Nbv3dOptions::Criterion) {
+  return {{"seen", Nbv3dOptions::Criterion::kSeen}, {"density", Nbv3dOptions::Criterion::kDensity}};
+}
+const char* ToString(Nbv3dOptions::Criterion c);
 
 struct Candidate3d {
   enum class Status { kOk, kCollision, kUnreachable, kVisited };
@@ -43,7 +68,8 @@ struct Candidate3d {
   Eigen::Vector3d sensor_world = Eigen::Vector3d::Zero();  // sensor origin
   double yaw_rad = 0.0;   // heading that sees most (sensors with < 360 degrees)
   double path_m = 0.0;    // 2D path length from the robot
-  int visible = 0;        // frontier voxels seen from here
+  int visible = 0;        // gain: frontier voxels seen (+ undersampled ones sampled) from here
+  bool scored = false;    // its gain was computed (see Nbv3dOptions::coarse_step_m)
 };
 const char* ToString(Candidate3d::Status s);
 
@@ -56,18 +82,22 @@ struct Nbv3dResult {
     kNoScannerLayer,  // the room's box holds no layer at the scanner's height
   };
   Outcome outcome = Outcome::kNoCandidate;
-  int best_visible = 0;         // frontier voxels the best candidate sees (0 without one)
+  int best_visible = 0;         // the best candidate's gain (0 without one)
   int unseen = 0;               // U: unseen voxels of the footprint
   int frontier = 0;             // unseen voxels of the footprint with an empty neighbour
+  int undersampled = 0;         // density criterion: surface voxels not sampled finely enough
+  int surface = 0;              // density criterion: surface voxels of the footprint
   int potential_positions = 0;  // PP: candidates that passed every check
-  int potential_seen = 0;       // PS: frontier voxels visible from at least one candidate
+  int potential_seen = 0;       // PS: targets in the gain of at least one scored candidate
+  int scored = 0;               // candidates whose gain was computed
   int rejected_collision = 0;   // candidates whose body touches occupied/unseen voxels
   int rejected_unreachable = 0; // candidates the 2D planner cannot reach
   std::vector<Candidate3d> candidates;  // the PP candidates, in voxel order
   int best = -1;                // index into candidates, -1 if none
   bool room_done = false;       // outcome != kView
   std::vector<VoxelIndex> frontier_voxels;
-  std::vector<VoxelIndex> seen_by_best;  // frontier voxels the best candidate sees
+  std::vector<VoxelIndex> undersampled_voxels;
+  std::vector<VoxelIndex> seen_by_best;  // the voxels the best candidate's gain counts
 };
 
 const char* ToString(Nbv3dResult::Outcome o);
@@ -86,10 +116,20 @@ class Nbv3d {
 
  private:
   bool InFieldOfView(const Eigen::Vector3d& d_world, double yaw_rad, double slack_rad) const;
+  // Whether a view from `sensor_world` at `yaw_rad` counts target t (frontier voxels
+  // first, then undersampled ones) in its gain.
+  struct Target {
+    VoxelIndex voxel;
+    Eigen::Vector3d centre_world;
+    Eigen::Vector3d normal;  // zero for a frontier voxel
+  };
+  bool Gains(const VoxelModel& model, const Eigen::Vector3d& sensor_world, double yaw_rad,
+             const Target& t) const;
   Nbv3dOptions options_;
   SensorOptions sensor_;
   BodyOptions body_;
   double range_m_ = 0.0;
+  double angular_step_rad_ = 0.0;
 };
 
 }  // namespace roomex

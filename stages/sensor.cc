@@ -1,5 +1,8 @@
 #include "stages/sensor.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "stages/types.h"
 
 #include <cmath>
@@ -31,6 +34,18 @@ std::vector<double> SensorOptions::Elevations() const {
 
 std::vector<double> SensorOptions::Azimuths() const {
   return Steps(azimuth_min_deg, azimuth_max_deg, azimuth_step_deg, true);
+}
+
+double SensorOptions::AngularStepRad() const {
+  double step_deg = std::max(azimuth_step_deg, elevation_step_deg);
+  if (!beam_elevations_deg.empty()) {
+    std::vector<double> e = beam_elevations_deg;
+    std::sort(e.begin(), e.end());
+    double gap = 0.0;
+    for (std::size_t i = 1; i < e.size(); ++i) gap = std::max(gap, e[i] - e[i - 1]);
+    step_deg = std::max(azimuth_step_deg, gap);
+  }
+  return step_deg * M_PI / 180.0;
 }
 
 void SensorOptions::Validate() const {

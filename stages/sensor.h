@@ -33,6 +33,9 @@ struct SensorOptions {
   std::vector<double> Elevations() const;
   // Every azimuth in degrees.
   std::vector<double> Azimuths() const;
+  // The coarser of the horizontal and vertical steps between beams, in radians (for an
+  // explicit beam list, its widest gap): what sets the spacing of the points on a surface.
+  double AngularStepRad() const;
   // Throws std::invalid_argument naming the field when a value is out of range.
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).

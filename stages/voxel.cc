@@ -162,7 +162,7 @@ void VoxelModel::Grow(const Eigen::AlignedBox3d& bounds_world) {
   if (changed) Resnapshot();
 }
 
-int VoxelModel::Integrate(const Scan& scan) {
+int VoxelModel::Integrate(const Scan& scan, double angular_step_rad) {
   if (!scan.points_sensor) return 0;
   octomap::OcTree& tree = impl_->tree;
   const Eigen::AlignedBox3d box = bounds_world();
@@ -222,7 +222,53 @@ int VoxelModel::Integrate(const Scan& scan) {
   tree.updateInnerOccupancy();
   ++scans_integrated_;
   Resnapshot();
+  if (angular_step_rad > 0.0) {
+    for (const octomap::OcTreeKey& k : occupied_keys) {
+      const VoxelIndex v(k[0] - impl_->key_min[0], k[1] - impl_->key_min[1],
+                         k[2] - impl_->key_min[2]);
+      if (!Inside(v) || State(v) != VoxelState::kOccupied) continue;
+      const Eigen::Vector3d n = SurfaceNormal(v);
+      if (n.isZero()) continue;
+      const float s = static_cast<float>(SampleSpacingM(origin, Center(v), n, angular_step_rad));
+      auto [it, added] = best_spacing_m_.emplace(KeyOf(v), s);
+      if (!added) it->second = std::min(it->second, s);
+    }
+  }
   return used;
+}
+
+std::uint64_t VoxelModel::KeyOf(const VoxelIndex& v) const {
+  std::uint64_t key = 0;
+  for (int i = 0; i < 3; ++i)
+    key = (key << 16) | static_cast<std::uint16_t>(impl_->key_min[i] + v[i]);
+  return key;
+}
+
+Eigen::Vector3d VoxelModel::SurfaceNormal(const VoxelIndex& v) const {
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const VoxelIndex u = v + VoxelIndex(dx, dy, dz);
+        if ((dx || dy || dz) && Inside(u) && State(u) == VoxelState::kEmpty)
+          n += Eigen::Vector3d(dx, dy, dz).normalized();
+      }
+  const double len = n.norm();
+  return len > 1e-9 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+}
+
+double VoxelModel::BestSpacingM(const VoxelIndex& v) const {
+  const auto it = best_spacing_m_.find(KeyOf(v));
+  return it == best_spacing_m_.end() ? std::numeric_limits<double>::infinity() : it->second;
+}
+
+double SampleSpacingM(const Eigen::Vector3d& origin, const Eigen::Vector3d& target,
+                      const Eigen::Vector3d& normal, double angular_step_rad) {
+  const Eigen::Vector3d d = target - origin;
+  const double r = d.norm();
+  if (r < 1e-9) return 0.0;
+  const double cos_incidence = std::max(0.1, std::abs(d.dot(normal)) / r);
+  return r * angular_step_rad / cos_incidence;
 }
 
 void VoxelModel::ClearCylinder(const Vec2& xy, double radius_m, double z_lo_m,
@@ -294,7 +340,8 @@ VoxelModel::Counts VoxelModel::CountInFootprint() const {
 
 std::size_t VoxelModel::MemoryBytes() const {
   return impl_->tree.memoryUsage() + state_.capacity() * sizeof(VoxelState) +
-         footprint_mask_.capacity();
+         footprint_mask_.capacity() +
+         best_spacing_m_.size() * (sizeof(std::uint64_t) + sizeof(float) + 2 * sizeof(void*));
 }
 
 const octomap::OcTree& VoxelModel::octree() const { return impl_->tree; }

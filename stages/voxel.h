@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "stages/types.h"
@@ -67,7 +68,9 @@ class VoxelModel {
   // Traces every finite point of `scan` (sensor frame, placed by T_world_sensor):
   // voxels crossed become more likely empty, end voxels more likely occupied. Returns
   // the number of points used (non-finite points and points outside are skipped).
-  int Integrate(const Scan& scan);
+  // With the sensor's angular step (> 0), each surface voxel the scan hit also records
+  // the point spacing the scan gave it (SampleSpacingM), keeping the finest.
+  int Integrate(const Scan& scan, double angular_step_rad = 0.0);
   // Marks the voxels whose centres lie in a vertical cylinder strongly empty: the
   // robot's body stood there, so that space is known free even where the scanner's
   // lowest beam cannot look (the blind cone under the scanner).
@@ -103,6 +106,13 @@ class VoxelModel {
     int unseen = 0, empty = 0, occupied = 0;
   };
   Counts CountInFootprint() const;
+
+  // The surface of an occupied voxel: the unit vector towards its empty 26-neighbours
+  // (zero when it has none: nothing can see it).
+  Eigen::Vector3d SurfaceNormal(const VoxelIndex& v) const;
+  // The finest point spacing (m) a scan has given the surface in voxel v so far;
+  // infinity if no scan recorded one.
+  double BestSpacingM(const VoxelIndex& v) const;
   // Bytes held: the octree's own accounting plus the dense snapshot.
   std::size_t MemoryBytes() const;
   int scans_integrated() const { return scans_integrated_; }
@@ -122,6 +132,15 @@ class VoxelModel {
   std::vector<VoxelState> state_;
   std::vector<std::uint8_t> footprint_mask_;
   int scans_integrated_ = 0;
+  // Best spacing per surface voxel, by its OctoMap key (so that Grow keeps it).
+  std::unordered_map<std::uint64_t, float> best_spacing_m_;
+  std::uint64_t KeyOf(const VoxelIndex& v) const;
 };
+
+// The spacing of a scan's points on a surface at `target_world` with unit normal
+// `normal` seen from `origin_world`, for a scanner whose beams are `angular_step_rad`
+// apart: range * step / cos(incidence), the cosine held above 0.1 (grazing views).
+double SampleSpacingM(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& target_world,
+                      const Eigen::Vector3d& normal, double angular_step_rad);
 
 }  // namespace roomex

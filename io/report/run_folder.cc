@@ -191,6 +191,8 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
               {"PP", r.potential_positions},
               {"PS", r.potential_seen},
               {"frontier", r.frontier},
+              {"undersampled", r.undersampled},
+              {"surface", r.surface},
               {"rejected_collision", r.rejected_collision},
               {"rejected_unreachable", r.rejected_unreachable},
               {"room_done", r.room_done},
@@ -273,6 +275,8 @@ void RunFolder::WriteReport(const RunReport& r) const {
                         {"unseen_at_end", p.unseen_at_end},
                         {"potential_seen_at_end", p.potential_seen_at_end},
                         {"best_visible_at_end", p.best_visible_at_end},
+                        {"undersampled_at_end", p.undersampled_at_end},
+                        {"surface_at_end", p.surface_at_end},
                         {"model_bytes", p.model_bytes},
                         {"closed_because", ToString(p.closed_because)}});
   }
@@ -318,6 +322,13 @@ void RunFolder::WriteReport(const RunReport& r) const {
     j["oracle_positions"] = r.oracle_positions;
     j["coverage_curve"] = curve(r.coverage_curve);
     j["coverage_oracle_curve"] = curve(r.coverage_oracle_curve);
+    json by_room = json::array();
+    for (const RunReport::RoomCoverage& c : r.coverage_by_room)
+      by_room.push_back({{"room", c.name},
+                         {"samples", c.samples},
+                         {"coverage", c.coverage},
+                         {"coverage_of_oracle", c.of_oracle >= 0 ? json(c.of_oracle) : json(nullptr)}});
+    j["coverage_by_room"] = by_room;
   }
   j["files"] = r.files;
   WriteFileAtomic((fs::path(dir_) / "report.json").string(), j.dump(2) + "\n");

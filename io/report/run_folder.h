@@ -78,6 +78,15 @@ struct RunReport {
   int coverage_samples = 0;
   int oracle_positions = 0;
   std::vector<std::pair<double, double>> coverage_curve, coverage_oracle_curve;
+  // Per true room of the world (when it names them), worst first: the coverage of the
+  // surfaces facing into it, and of those the oracle covers (-1 without the oracle).
+  struct RoomCoverage {
+    std::string name;
+    int samples = 0;
+    double coverage = 0.0;
+    double of_oracle = -1.0;
+  };
+  std::vector<RoomCoverage> coverage_by_room;
   std::map<std::string, std::string> files;  // what was exported, name -> relative path
   // Scans that did not enter the map, with the reason (a pose out of bounds, a failure in
   // the pipeline); returns beyond the sensor's range dropped from the scans that did.

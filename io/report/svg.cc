@@ -1,6 +1,8 @@
 #include "io/report/svg.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iomanip>
 #include <sstream>
 
@@ -31,6 +33,23 @@ class Canvas {
   Eigen::AlignedBox2d box_;
   double s_;
 };
+
+// A canvas over `box` (a point at the origin if empty) grown by `low` and `high`, at
+// most 40 px per metre and 1400 px on its longer side.
+Canvas Fit(Eigen::AlignedBox2d box, const Vec2& low, const Vec2& high) {
+  if (box.isEmpty()) box.extend(Vec2(0, 0));
+  box.extend(box.min() - low);
+  box.extend(box.max() + high);
+  return Canvas(box, std::min(40.0, 1400.0 / std::max(box.sizes().x(), box.sizes().y())));
+}
+
+// The SVG's opening tag and a white background; one decimal from here on.
+void Begin(const Canvas& c, std::ostringstream* os) {
+  *os << std::fixed << std::setprecision(1);
+  *os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << c.W() << "\" height=\"" << c.H()
+      << "\" viewBox=\"0 0 " << c.W() << " " << c.H() << "\">\n";
+  *os << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+}
 }  // namespace
 
 void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
@@ -40,16 +59,10 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
     for (const auto& v : r.outer) box.extend(v);
   for (const auto& p : f.robot_path) box.extend(p);
   for (const auto& c : f.candidates) box.extend(c.position_world);
-  if (box.isEmpty()) box.extend(Vec2(0, 0));
-  box.extend(box.min() - Vec2(1, 1));
-  box.extend(box.max() + Vec2(1, 1.8));
-  const double scale = std::min(40.0, 1400.0 / std::max(box.sizes().x(), box.sizes().y()));
-  const Canvas c(box, scale);
+  const Canvas c = Fit(box, Vec2(1, 1), Vec2(1, 1.8));
+  const double scale = c.s();
   std::ostringstream os;
-  os << std::fixed << std::setprecision(1);
-  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << c.W() << "\" height=\"" << c.H()
-     << "\" viewBox=\"0 0 " << c.W() << " " << c.H() << "\">\n";
-  os << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  Begin(c, &os);
   if (!f.context_boxes.empty()) {
     os << "<g fill=\"#b8b8b8\">\n";
     for (const auto& b : f.context_boxes)
@@ -129,6 +142,44 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
         "blue: exploration polygon, red: jump edges (dashed: closed), *: candidates (grey: "
         "spent), red circle: goal, green: path and scans</text>\n";
   os << "</svg>\n";
+  WriteFileAtomic(path, os.str());
+}
+
+void WriteRoomShareSvg(const std::string& path, const std::string& title,
+                       const std::vector<ShadedRoom>& rooms) {
+  Eigen::AlignedBox2d box;
+  for (const ShadedRoom& r : rooms)
+    for (const Vec2& v : r.polygon) box.extend(v);
+  const Canvas c = Fit(box, Vec2(0.5, 0.5), Vec2(0.5, 1.5));
+  const double scale = c.s();
+  std::ostringstream os;
+  Begin(c, &os);
+  for (const ShadedRoom& r : rooms) {
+    std::string fill = "#cccccc";
+    if (r.share >= 0.0) {
+      // 0.5 or less red, 1 green, linear between.
+      const double t = std::clamp((r.share - 0.5) / 0.5, 0.0, 1.0);
+      char rgb[8];
+      std::snprintf(rgb, sizeof(rgb), "#%02x%02x%02x", static_cast<int>(220 * (1 - t) + 40 * t),
+                    static_cast<int>(60 * (1 - t) + 170 * t), 60);
+      fill = rgb;
+    }
+    os << "<path d=\"" << c.Path(r.polygon) << "\" fill=\"" << fill
+       << "\" fill-opacity=\"0.75\" stroke=\"#333\" stroke-width=\"1.5\"/>\n";
+  }
+  const double font = std::clamp(0.35 * scale, 7.0, 14.0);
+  for (const ShadedRoom& r : rooms) {
+    if (r.share < 0.0 || r.polygon.empty()) continue;
+    Vec2 mid = Vec2::Zero();
+    for (const Vec2& v : r.polygon) mid += v;
+    mid /= static_cast<double>(r.polygon.size());
+    os << "<text x=\"" << c.X(mid.x()) << "\" y=\"" << c.Y(mid.y())
+       << "\" font-family=\"sans-serif\" font-size=\"" << font
+       << "\" text-anchor=\"middle\">" << r.name << " " << std::lround(100.0 * r.share)
+       << "%</text>\n";
+  }
+  os << "<text x=\"8\" y=\"20\" font-family=\"sans-serif\" font-size=\"15\">" << title
+     << "</text>\n</svg>\n";
   WriteFileAtomic(path, os.str());
 }
 

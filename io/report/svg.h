@@ -29,4 +29,16 @@ struct ExplorationFigure {
 // Throws std::runtime_error naming the path if it cannot be written.
 void WriteExplorationSvg(const std::string& path, const ExplorationFigure& figure);
 
+// A top view of the true rooms, each filled by a share in [0, 1] (red at 0.5 or less,
+// shading to green at 1) and labelled with its name and the share in percent, under a
+// title; a room with a negative share is drawn grey and unlabelled. Throws
+// std::runtime_error naming the path if it cannot be written.
+struct ShadedRoom {
+  std::string name;
+  Ring2 polygon;
+  double share = -1.0;
+};
+void WriteRoomShareSvg(const std::string& path, const std::string& title,
+                       const std::vector<ShadedRoom>& rooms);
+
 }  // namespace roomex::io

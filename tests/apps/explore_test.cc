@@ -188,7 +188,7 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
     EXPECT_NE(p.closed_because, RoomProgress::ClosedBecause::kOpen) << "room " << i;
     if (p.closed_because == RoomProgress::ClosedBecause::kBelowVmin) {
       EXPECT_GE(p.best_visible_at_end, 0) << "room " << i;
-      EXPECT_LT(p.best_visible_at_end, 15) << "room " << i;
+      EXPECT_LT(p.best_visible_at_end, Nbv3dOptions{}.VMin()) << "room " << i;
     }
     if (p.closed_because == RoomProgress::ClosedBecause::kScanLimit)
       EXPECT_EQ(p.scans_3d, 12) << "room " << i;
@@ -211,8 +211,19 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
   for (const char* f : {"dense.ply", "dense.pcd", "building.ot", "building.bt"})
     EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "model" / f)) << f;
   EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / "coverage.png"));
+  // Scored at the dense model's scale (two 0.02 m voxel edges), room by room, worst first.
+  EXPECT_DOUBLE_EQ(rooms.coverage_tolerance_m, 0.04);
+  ASSERT_GE(rooms.coverage_by_room.size(), 8u);
+  for (std::size_t i = 0; i < rooms.coverage_by_room.size(); ++i) {
+    EXPECT_GT(rooms.coverage_by_room[i].samples, 0);
+    EXPECT_GE(rooms.coverage_by_room[i].of_oracle, 0.0);
+    if (i > 0)
+      EXPECT_LE(rooms.coverage_by_room[i - 1].of_oracle, rooms.coverage_by_room[i].of_oracle);
+  }
+  EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / "coverage_rooms.svg"));
+  EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / "coverage_curve.svg"));
   const auto report = nlohmann::json::parse(std::ifstream(fs::path(rooms_dir) / "report.json"));
-  for (const char* key : {"coverage", "coverage_oracle", "coverage_curve", "peak_rss_mb",
+  for (const char* key : {"coverage", "coverage_oracle", "coverage_curve", "coverage_by_room", "peak_rss_mb",
                           "voxel_model_peak_bytes", "room_3d", "time_per_scan_ms"})
     EXPECT_TRUE(report.contains(key)) << key;
   EXPECT_GT(report["peak_rss_mb"].get<double>(), 1.0);

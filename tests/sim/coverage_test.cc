@@ -654,5 +654,46 @@ TEST(CoverageFigureTest, WritesAPictureOfTheWorldAndRefusesMismatchedInput) {
   }
 }
 
+TEST(CoverageByRoomTest, EachSampleCountsForTheRoomItsFaceLooksIntoWorstFirst) {
+  // Rooms A = [0, 2] x [0, 2] and B = [2, 4] x [0, 2] share the wall x = 2 (0 thick).
+  const std::vector<TrueRoom> rooms = {{"A", {{0, 0}, {2, 0}, {2, 2}, {0, 2}}},
+                                       {"B", {{2, 0}, {4, 0}, {4, 2}, {2, 2}}},
+                                       {"C", {{9, 9}, {10, 9}, {10, 10}, {9, 10}}}};
+  SurfaceSamples samples;
+  std::vector<std::uint8_t> covered, seeable;
+  auto add = [&](Eigen::Vector3f p, Eigen::Vector3f n, bool c, bool s) {
+    samples.points.push_back(p);
+    samples.normals.push_back(n);
+    covered.push_back(c);
+    seeable.push_back(s);
+  };
+  // Wall faces at x = 2: four look into A (-x), all covered; four into B (+x), one covered.
+  for (int k = 0; k < 4; ++k) {
+    add({2.0f, 0.5f + 0.3f * k, 1.0f}, {-1, 0, 0}, true, true);
+    add({2.0f, 0.5f + 0.3f * k, 1.0f}, {1, 0, 0}, k == 0, true);
+  }
+  // B's floor: two samples, one the oracle cannot cover either.
+  add({3.0f, 1.0f, 0.0f}, {0, 0, 1}, true, true);
+  add({3.5f, 1.0f, 0.0f}, {0, 0, 1}, false, false);
+  // Under the floor slab (facing down, below z = 0): no room's.
+  add({1.0f, 1.0f, -0.1f}, {0, 0, -1}, false, false);
+  const std::vector<RoomCoverage> by_room = CoverageByRoom(rooms, samples, covered, seeable, 2.6);
+  ASSERT_EQ(by_room.size(), 2u) << "C has no sample";
+  EXPECT_EQ(by_room[0].name, "B");  // worst first
+  EXPECT_EQ(by_room[0].samples, 6);
+  EXPECT_NEAR(by_room[0].coverage, 2.0 / 6, 1e-9);
+  EXPECT_EQ(by_room[0].seeable, 5);
+  EXPECT_NEAR(by_room[0].of_oracle, 2.0 / 5, 1e-9);
+  EXPECT_EQ(by_room[1].name, "A");
+  EXPECT_EQ(by_room[1].samples, 4);
+  EXPECT_NEAR(by_room[1].of_oracle, 1.0, 1e-9);
+  // Without the oracle: by coverage, and no share of it.
+  const std::vector<RoomCoverage> plain = CoverageByRoom(rooms, samples, covered, {}, 2.6);
+  ASSERT_EQ(plain.size(), 2u);
+  EXPECT_EQ(plain[0].name, "B");
+  EXPECT_LT(plain[0].of_oracle, 0.0);
+  EXPECT_THROW(CoverageByRoom(rooms, samples, {1, 0}, {}, 2.6), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace roomex::sim

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <unordered_map>
+#include <vector>
 
 #include "tests/stages/synthetic.h"
 
@@ -38,9 +40,11 @@ OccupancyGrid OpenGrid() {
   g.UpdateTraversable();
   return g;
 }
-void Scan(const test::BoxWorld& w, VoxelModel* m, const Vec2& p, int id) {
-  m->Integrate(test::BoxWorldScan(w, p, SensorOptions{}, id));
+roomex::Scan Scan(const test::BoxWorld& w, VoxelModel* m, const Vec2& p, int id) {
+  roomex::Scan scan = test::BoxWorldScan(w, p, SensorOptions{}, id);
+  m->Integrate(scan, SensorOptions{}.AngularStepRad());
   m->ClearCylinder(p, BodyOptions{}.radius_m, 0.2, BodyOptions{}.height_m);
+  return scan;
 }
 // Unseen voxels strictly under the table top, above the floor layer.
 int UnseenUnderTable(const VoxelModel& m) {
@@ -71,7 +75,10 @@ TEST(Nbv3dTest, ThreeDPhaseLooksUnderTheTableUntilFewerThanVminAreVisible) {
   ASSERT_GT(unseen_after_2d, 15);
   bool looked_under = false;
 
-  const Nbv3d nbv(Nbv3dOptions{}, SensorOptions{}, BodyOptions{});
+  Nbv3dOptions paper;
+  paper.criterion = Nbv3dOptions::Criterion::kSeen;  // the paper's: unseen voxels only
+  paper.coarse_step_m = 0.0;                          // and every candidate scored
+  const Nbv3d nbv(paper, SensorOptions{}, BodyOptions{});
   int steps = 0;
   Nbv3dResult r;
   for (; steps < 12; ++steps) {
@@ -105,6 +112,139 @@ TEST(Nbv3dTest, ThreeDPhaseLooksUnderTheTableUntilFewerThanVminAreVisible) {
   // Done means no candidate sees V_min frontier voxels.
   for (const Candidate3d& c : r.candidates) EXPECT_LT(c.visible, 15);
   EXPECT_LT(UnseenUnderTable(m), unseen_after_2d);
+}
+
+// The fraction of the room's own faces (floor, ceiling, walls; samples 0.05 m apart)
+// that lie within `tolerance_m` of a scanned point.
+class FaceCoverage {
+ public:
+  explicit FaceCoverage(const test::BoxWorld& w) {
+    const Eigen::AlignedBox3d& b = w.room;
+    for (int axis = 0; axis < 3; ++axis)
+      for (double side : {b.min()[axis], b.max()[axis]}) {
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        for (double a = b.min()[u] + 0.025; a < b.max()[u]; a += 0.05)
+          for (double c = b.min()[v] + 0.025; c < b.max()[v]; c += 0.05) {
+            Eigen::Vector3d p;
+            p[axis] = side;
+            p[u] = a;
+            p[v] = c;
+            samples_.push_back(p);
+          }
+      }
+  }
+  void Add(const roomex::Scan& scan) {
+    for (const auto& q : scan.points_sensor->points) {
+      const Eigen::Vector3d p = scan.T_world_sensor * Eigen::Vector3d(q.x, q.y, q.z);
+      if (p.allFinite()) points_[Cell(p)].push_back(p);
+    }
+  }
+  double At(double tolerance_m) const {
+    int covered = 0;
+    for (const Eigen::Vector3d& s : samples_) {
+      bool near = false;
+      const Eigen::Vector3i c = Cell(s);
+      for (int dz = -1; dz <= 1 && !near; ++dz)
+        for (int dy = -1; dy <= 1 && !near; ++dy)
+          for (int dx = -1; dx <= 1 && !near; ++dx) {
+            const auto it = points_.find(Eigen::Vector3i(c + Eigen::Vector3i(dx, dy, dz)));
+            if (it == points_.end()) continue;
+            for (const Eigen::Vector3d& p : it->second) near |= (p - s).norm() <= tolerance_m;
+          }
+      covered += near;
+    }
+    return double(covered) / samples_.size();
+  }
+
+ private:
+  static constexpr double kCell = 0.02;
+  static Eigen::Vector3i Cell(const Eigen::Vector3d& p) {
+    return (p / kCell).array().floor().cast<int>();
+  }
+  struct Hash {
+    std::size_t operator()(const Eigen::Vector3i& c) const {
+      return (std::size_t(c.x()) * 73856093u) ^ (std::size_t(c.y()) * 19349663u) ^
+             (std::size_t(c.z()) * 83492791u);
+    }
+  };
+  std::vector<Eigen::Vector3d> samples_;
+  std::unordered_map<Eigen::Vector3i, std::vector<Eigen::Vector3d>, Hash> points_;
+};
+
+TEST(Nbv3dTest, TheDensityCriterionTakesAViewTheSeenCriterionSkipsAndCoversMoreAtTwoCentimetres) {
+  const test::BoxWorld w = RoomWithTable();
+  VoxelModel m = MakeModel();
+  const OccupancyGrid g = OpenGrid();
+  FaceCoverage coverage(w);
+  std::vector<Vec2> visited = {{1.1, 3.5}};
+  coverage.Add(Scan(w, &m, visited.back(), 0));
+  // The paper's criterion explores the room until it is done.
+  Nbv3dOptions seen_options;
+  seen_options.criterion = Nbv3dOptions::Criterion::kSeen;
+  const Nbv3d seen(seen_options, SensorOptions{}, BodyOptions{});
+  Nbv3dResult r;
+  for (int step = 1; step < 12; ++step) {
+    r = seen.Run(m, DistanceField(g, visited.back()), visited);
+    if (r.room_done) break;
+    visited.push_back(r.candidates[r.best].sensor_world.head<2>());
+    coverage.Add(Scan(w, &m, visited.back(), step));
+  }
+  ASSERT_TRUE(r.room_done);
+  ASSERT_EQ(r.outcome, Nbv3dResult::Outcome::kBelowVmin);
+  const double at_2cm_seen = coverage.At(0.02);
+  // The density criterion still sees surface sampled too coarsely, and goes to it.
+  const Nbv3d density(Nbv3dOptions{}, SensorOptions{}, BodyOptions{});
+  const Nbv3dResult d = density.Run(m, DistanceField(g, visited.back()), visited);
+  ASSERT_EQ(d.outcome, Nbv3dResult::Outcome::kView);
+  EXPECT_GT(d.surface, 0);
+  EXPECT_GT(d.undersampled, 0);
+  EXPECT_LE(d.undersampled, d.surface);
+  const Candidate3d& best = d.candidates[d.best];
+  EXPECT_GE(best.visible, Nbv3dOptions{}.VMin());
+  // What its gain counts is surface, each voxel seen finely enough from the view.
+  int surface_gain = 0;
+  for (const VoxelIndex& v : d.seen_by_best) {
+    if (m.State(v) != VoxelState::kOccupied) continue;
+    ++surface_gain;
+    EXPECT_LE(SampleSpacingM(best.sensor_world, m.Center(v), m.SurfaceNormal(v),
+                             SensorOptions{}.AngularStepRad()),
+              Nbv3dOptions{}.target_spacing_m + 1e-9);
+  }
+  EXPECT_GE(surface_gain, Nbv3dOptions{}.min_visible_voxels);  // beyond the seen V_min
+  const int undersampled_before = d.undersampled;
+  coverage.Add(Scan(w, &m, best.sensor_world.head<2>(), 99));
+  visited.push_back(best.sensor_world.head<2>());
+  const double at_2cm_density = coverage.At(0.02);
+  EXPECT_GT(at_2cm_density, at_2cm_seen + 0.01)
+      << "coverage at 0.02 m: " << at_2cm_seen << " -> " << at_2cm_density;
+  // The view sampled what it promised: fewer undersampled voxels are left.
+  const Nbv3dResult after = density.Run(m, DistanceField(g, visited.back()), visited);
+  EXPECT_LE(after.undersampled, undersampled_before - surface_gain / 2);
+}
+
+TEST(Nbv3dTest, ScoringACoarseLatticeThenAroundItsBestFindsNearlyTheBestAtAFractionOfTheCost) {
+  const test::BoxWorld w = RoomWithTable();
+  VoxelModel m = MakeModel();
+  const OccupancyGrid g = OpenGrid();
+  Scan(w, &m, {1.1, 3.5}, 0);
+  Scan(w, &m, {4.3, 0.9}, 1);
+  for (auto criterion : {Nbv3dOptions::Criterion::kSeen, Nbv3dOptions::Criterion::kDensity}) {
+    Nbv3dOptions every, coarse;
+    every.criterion = coarse.criterion = criterion;
+    every.coarse_step_m = 0.0;
+    const DistanceField df(g, {4.3, 0.9});
+    const Nbv3dResult all = Nbv3d(every, SensorOptions{}, BodyOptions{}).Run(m, df, {});
+    const Nbv3dResult some = Nbv3d(coarse, SensorOptions{}, BodyOptions{}).Run(m, df, {});
+    SCOPED_TRACE(ToString(criterion));
+    ASSERT_EQ(all.potential_positions, some.potential_positions);
+    EXPECT_EQ(all.scored, all.potential_positions);
+    EXPECT_LT(some.scored, all.scored / 2);
+    ASSERT_GE(all.best, 0);
+    ASSERT_GE(some.best, 0);
+    EXPECT_GE(some.best_visible, 0.9 * all.best_visible);
+    EXPECT_LE(some.best_visible, all.best_visible);
+    EXPECT_TRUE(some.candidates[some.best].scored);
+  }
 }
 
 TEST(Nbv3dTest, CandidatesUnderTheTableOrOutsideTheMapAreRejected) {

@@ -82,6 +82,39 @@ TEST(VoxelModelTest, RayIntegrationOnABoxRoomGivesWallsOccupiedAndAirEmpty) {
   EXPECT_EQ(wrong, 0);
 }
 
+TEST(VoxelModelTest, EachSurfaceVoxelKeepsTheFinestSpacingAScanGaveIt) {
+  const test::BoxWorld w = BoxRoom();
+  const SensorOptions sensor;
+  const double step = sensor.AngularStepRad();
+  EXPECT_NEAR(step, 1.0 * M_PI / 180.0, 1e-12) << "the coarser of 0.5 and 1 degree";
+  VoxelModel m(VoxelOptions{}, Cuboid(w));
+  m.Integrate(test::BoxWorldScan(w, {2.1, 1.6}, sensor), step);
+  VoxelIndex wall, floor_far, air;
+  ASSERT_TRUE(m.Locate({4.1, 1.7, 1.1}, &wall));
+  ASSERT_TRUE(m.Locate({0.5, 0.5, 0.05}, &floor_far));
+  ASSERT_TRUE(m.Locate({2.1, 1.7, 1.5}, &air));
+  // The wall at x = 4.1 faces the room (-x); the floor faces up.
+  EXPECT_GT(m.SurfaceNormal(wall).dot(Eigen::Vector3d(-1, 0, 0)), 0.9);
+  EXPECT_GT(m.SurfaceNormal(floor_far).dot(Eigen::Vector3d(0, 0, 1)), 0.7);
+  EXPECT_TRUE(m.SurfaceNormal(air).isZero()) << "an empty voxel has no surface";
+  // Seen square on from 2 m: spacing 2 m x 1 degree. The far floor is seen at a slant.
+  const double wall_range = (m.Center(wall) - Eigen::Vector3d(2.1, 1.6, 1.0)).norm();
+  EXPECT_NEAR(m.BestSpacingM(wall), wall_range * step, 0.2 * wall_range * step);
+  EXPECT_GT(m.BestSpacingM(floor_far), 2.0 * m.BestSpacingM(wall));
+  EXPECT_TRUE(std::isinf(m.BestSpacingM(air)));
+  // A second scan close to the wall makes it finer; one far away never coarser.
+  const double before = m.BestSpacingM(wall);
+  m.Integrate(test::BoxWorldScan(w, {3.3, 1.6}, sensor), step);
+  EXPECT_LT(m.BestSpacingM(wall), 0.7 * before);
+  const double close = m.BestSpacingM(wall);
+  m.Integrate(test::BoxWorldScan(w, {0.7, 1.6}, sensor), step);
+  EXPECT_DOUBLE_EQ(m.BestSpacingM(wall), close);
+  // Without the sensor's step nothing is recorded.
+  VoxelModel plain(VoxelOptions{}, Cuboid(w));
+  plain.Integrate(test::BoxWorldScan(w, {2.1, 1.6}, sensor));
+  EXPECT_TRUE(std::isinf(plain.BestSpacingM(wall)));
+}
+
 TEST(VoxelModelTest, ClippedRaysDoNotLeaveTheCuboid) {
   const test::BoxWorld w = BoxRoom();
   // A cuboid over the left part only: rays to the right wall are clipped, not lost.

@@ -82,94 +82,137 @@ Nbv2d::Nbv2d(const Nbv2dOptions& options, double sensor_max_range_m)
   options_.Validate();
 }
 
+struct Nbv2d::Context {
+  const std::vector<JumpEdge>& jump_edges;
+  const OccupancyGrid& grid;
+  const DistanceField& distances;
+  const std::vector<Vec2>& visited;
+  const std::vector<Vec2>& failed;
+  std::vector<char> open;
+  double k1 = 0.0, k2 = 0.0;
+};
+
+Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
+  const OccupancyGrid& grid = ctx.grid;
+  const Segment2& e = ctx.jump_edges[j].seg;
+  const Vec2 d = (e.b - e.a) / std::max(e.length(), 1e-12);
+  const Vec2 inward(-d.y(), d.x());  // the explored side is on the left
+  Candidate c;
+  c.jump_edge = j;
+  c.status = Candidate::Status::kBlocked;
+  c.position_world = e.mid() + options_.candidate_distance_m * inward;
+  if (!ctx.open[j]) {
+    c.status = Candidate::Status::kClosed;
+    return c;
+  }
+  // Path length to p: exact within exact_path_m (or always, with exact_only), else a
+  // lower bound (a far spot is taken on trust until its candidate would win).
+  auto path_to = [&](const Vec2& p, bool* exact) {
+    if (exact_only || options_.exact_path_m <= 0.0) {
+      *exact = true;
+      return ctx.distances.DistanceM(p);
+    }
+    return ctx.distances.DistanceWithinM(p, options_.exact_path_m, exact);
+  };
+  // The spot l in front of the midpoint, or the nearest traversable and reachable one
+  // farther in or along the edge; failing those, the reachable cell nearest to the
+  // first spot that is not spent and sees the edge's midpoint.
+  static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
+  bool any_traversable = false;
+  for (double dist = options_.candidate_distance_m;
+       dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
+       c.status != Candidate::Status::kOk;
+       dist += options_.search_step_m) {
+    for (double t : kAlong) {
+      const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
+      if (!grid.Traversable(grid.ToCell(p))) continue;
+      any_traversable = true;
+      bool exact = true;
+      const double path = path_to(p, &exact);
+      if (!std::isfinite(path)) continue;
+      c.position_world = p;
+      c.path_m = path;
+      c.path_exact = exact;
+      c.status = Candidate::Status::kOk;
+      break;
+    }
+  }
+  if (c.status != Candidate::Status::kOk) {
+    const Vec2 spot = c.position_world;
+    const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
+    const CellIndex s = grid.ToCell(spot);
+    double best = std::numeric_limits<double>::infinity();
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        const CellIndex n{s.ix + dx, s.iy + dy};
+        if (!grid.Traversable(n)) continue;
+        const Vec2 p = grid.ToWorld(n);
+        const double dd = (p - spot).norm();
+        if (dd > options_.fallback_radius_m || dd >= best) continue;
+        if (Near(p, ctx.visited, options_.visited_radius_m)) continue;
+        if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
+        bool exact = true;
+        const double path = path_to(p, &exact);
+        if (!std::isfinite(path)) continue;
+        best = dd;
+        c.position_world = p;
+        c.path_m = path;
+        c.path_exact = exact;
+        c.status = Candidate::Status::kOk;
+      }
+    if (c.status != Candidate::Status::kOk)
+      c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
+  }
+  if (c.status == Candidate::Status::kOk) {
+    if (Near(c.position_world, ctx.failed, options_.visited_radius_m))
+      c.status = Candidate::Status::kUnreachable;
+    else if (Near(c.position_world, ctx.visited, options_.visited_radius_m))
+      c.status = Candidate::Status::kVisited;
+  }
+  if (c.status != Candidate::Status::kOk) {
+    c.path_m = 0.0;
+    c.path_exact = true;
+    return c;
+  }
+  double sum_alpha = 0.0;
+  for (std::size_t i = 0; i < ctx.jump_edges.size(); ++i)
+    if (ctx.open[i]) sum_alpha += SubtendedAngleRad(c.position_world, ctx.jump_edges[i].seg);
+  c.distance_term = ctx.k1 / std::max(c.path_m, options_.min_path_m);
+  c.angle_term = ctx.k2 * sum_alpha;
+  c.score = c.distance_term + c.angle_term;
+  return c;
+}
+
 Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                        const DistanceField& distances, const std::vector<Vec2>& visited,
                        const std::vector<Vec2>& failed) const {
   Nbv2dResult out;
   const int n = static_cast<int>(jump_edges.size());
+  Context ctx{jump_edges, grid, distances, visited, failed, std::vector<char>(n), 0.0, 0.0};
   // Closed jump edges are no frontier: they get no candidate and do not count in N.
-  std::vector<char> open(n);
   int num_open = 0;
   for (int j = 0; j < n; ++j) {
-    open[j] = OpenFraction(jump_edges[j], grid, options_.closed_probe_m) >= options_.min_open_fraction;
-    num_open += open[j];
+    ctx.open[j] = OpenFraction(jump_edges[j], grid, options_.closed_probe_m) >= options_.min_open_fraction;
+    num_open += ctx.open[j];
   }
-  out.k1 = options_.k1 > 0 ? options_.k1 : sensor_max_range_m_;
-  out.k2 = options_.k2 > 0 ? options_.k2 : (num_open > 0 ? 1.0 / num_open : 0.0);
-  static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
-  for (int j = 0; j < n; ++j) {
-    const Segment2& e = jump_edges[j].seg;
-    const Vec2 d = (e.b - e.a) / std::max(e.length(), 1e-12);
-    const Vec2 inward(-d.y(), d.x());  // the explored side is on the left
-    Candidate c;
-    c.jump_edge = j;
-    c.status = Candidate::Status::kBlocked;
-    c.position_world = e.mid() + options_.candidate_distance_m * inward;
-    if (!open[j]) {
-      c.status = Candidate::Status::kClosed;
-      out.candidates.push_back(c);
-      continue;
-    }
-    // The spot l in front of the midpoint, or the nearest traversable and reachable one
-    // farther in or along the edge; failing those, the reachable cell nearest to the
-    // first spot that is not spent and sees the edge's midpoint.
-    bool any_traversable = false;
-    for (double dist = options_.candidate_distance_m;
-         dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
-         c.status != Candidate::Status::kOk;
-         dist += options_.search_step_m) {
-      for (double t : kAlong) {
-        const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
-        if (!grid.Traversable(grid.ToCell(p))) continue;
-        any_traversable = true;
-        if (!std::isfinite(distances.DistanceM(p))) continue;
-        c.position_world = p;
-        c.status = Candidate::Status::kOk;
-        break;
-      }
-    }
-    if (c.status != Candidate::Status::kOk) {
-      const Vec2 spot = c.position_world;
-      const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
-      const CellIndex s = grid.ToCell(spot);
-      double best = std::numeric_limits<double>::infinity();
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-          const CellIndex n{s.ix + dx, s.iy + dy};
-          if (!grid.Traversable(n)) continue;
-          const Vec2 p = grid.ToWorld(n);
-          const double d = (p - spot).norm();
-          if (d > options_.fallback_radius_m || d >= best) continue;
-          if (!std::isfinite(distances.DistanceM(p))) continue;
-          if (Near(p, visited, options_.visited_radius_m)) continue;
-          if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
-          best = d;
-          c.position_world = p;
-          c.status = Candidate::Status::kOk;
-        }
-      if (c.status != Candidate::Status::kOk)
-        c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
-    }
-    if (c.status == Candidate::Status::kOk) {
-      if (Near(c.position_world, failed, options_.visited_radius_m)) {
-        c.status = Candidate::Status::kUnreachable;
-      } else if (Near(c.position_world, visited, options_.visited_radius_m)) {
-        c.status = Candidate::Status::kVisited;
-      } else {
-        c.path_m = distances.DistanceM(c.position_world);
-      }
-    }
-    if (c.status == Candidate::Status::kOk) {
-      double sum_alpha = 0.0;
-      for (int i = 0; i < n; ++i)
-        if (open[i]) sum_alpha += SubtendedAngleRad(c.position_world, jump_edges[i].seg);
-      c.distance_term = out.k1 / std::max(c.path_m, options_.min_path_m);
-      c.angle_term = out.k2 * sum_alpha;
-      c.score = c.distance_term + c.angle_term;
-      if (out.best < 0 || c.score > out.candidates[out.best].score)
-        out.best = static_cast<int>(out.candidates.size());
-    }
-    out.candidates.push_back(c);
+  out.k1 = ctx.k1 = options_.k1 > 0 ? options_.k1 : sensor_max_range_m_;
+  out.k2 = ctx.k2 = options_.k2 > 0 ? options_.k2 : (num_open > 0 ? 1.0 / num_open : 0.0);
+  for (int j = 0; j < n; ++j) out.candidates.push_back(Place(ctx, j, /*exact_only=*/false));
+  auto best_of = [&out]() {
+    int best = -1;
+    for (int i = 0; i < static_cast<int>(out.candidates.size()); ++i)
+      if (out.candidates[i].status == Candidate::Status::kOk &&
+          (best < 0 || out.candidates[i].score > out.candidates[best].score))
+        best = i;
+    return best;
+  };
+  // A far candidate scored with a lower bound of its path has an upper bound of its
+  // score: while one of them leads, its path is made exact and it is scored again.
+  // Each round makes one candidate exact, so at most n rounds.
+  out.best = best_of();
+  while (out.best >= 0 && !out.candidates[out.best].path_exact) {
+    out.candidates[out.best] = Place(ctx, out.candidates[out.best].jump_edge, /*exact_only=*/true);
+    out.best = best_of();
   }
   return out;
 }

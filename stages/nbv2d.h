@@ -29,6 +29,13 @@ struct Nbv2dOptions {
   // through a door), the reachable cell nearest to it within this radius stands in.
   double fallback_radius_m = 4.0;
   double min_open_fraction = 0.3;
+  // Path lengths are computed exactly up to this far (m of path); a candidate beyond
+  // first scores with a lower bound of its path (so an upper bound of its score), and its
+  // path is computed only if that bound would make it the best. The choice is the same
+  // as with every path exact (unless a far edge's nearest spot is unreachable while one
+  // farther in is not: that edge is bounded by the nearer spot); the cost is bounded by
+  // the near part of the map unless a far candidate wins. 0 = every path exact.
+  double exact_path_m = 20.0;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -43,6 +50,7 @@ struct Nbv2dOptions {
     v("closed_probe_m", closed_probe_m);
     v("min_open_fraction", min_open_fraction);
     v("fallback_radius_m", fallback_radius_m);
+    v("exact_path_m", exact_path_m);
   }
   void Validate() const;
 };
@@ -51,7 +59,8 @@ struct Candidate {
   enum class Status { kOk, kBlocked, kUnreachable, kVisited, kClosed };
   Vec2 position_world = Vec2::Zero();
   int jump_edge = -1;           // index into the jump edges
-  double path_m = 0.0;          // d_j
+  double path_m = 0.0;          // d_j (a lower bound of it while path_exact is false)
+  bool path_exact = true;       // see Nbv2dOptions::exact_path_m
   double distance_term = 0.0;   // k1 / d_j
   double angle_term = 0.0;      // k2 * sum_i alpha_ij
   double score = 0.0;           // I_j
@@ -77,6 +86,9 @@ class Nbv2d {
                   const std::vector<Vec2>& failed) const;
 
  private:
+  struct Context;
+  // The candidate of jump edge j; with exact_only, every path it relies on is exact.
+  Candidate Place(const Context& ctx, int j, bool exact_only) const;
   Nbv2dOptions options_;
   double sensor_max_range_m_;
 };

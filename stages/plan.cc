@@ -222,14 +222,14 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
   open_.emplace_back(static_cast<double>(dist_m_[si]), si);
 }
 
-void DistanceField::SettleUntilFinal(std::size_t idx) const {
+void DistanceField::Settle(std::size_t idx, double limit_m) const {
   const OccupancyGrid& g = *grid_;
   const int w = g.width();
   const double res = g.resolution_m();
   const std::greater<> later;
   // Every cell still open is at least open_.front() away: once that is no less than the
   // cell's tentative distance, no shorter path to it is left to find.
-  while (!open_.empty() && open_.front().first < dist_m_[idx]) {
+  while (!open_.empty() && open_.front().first < dist_m_[idx] && open_.front().first <= limit_m) {
     std::pop_heap(open_.begin(), open_.end(), later);
     const auto [f, at] = open_.back();
     open_.pop_back();
@@ -260,8 +260,20 @@ double DistanceField::DistanceM(const Vec2& p) const {
   const CellIndex c = grid_->ToCell(p);
   if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
   const std::size_t idx = grid_->Index(c);
-  SettleUntilFinal(idx);
+  Settle(idx, std::numeric_limits<double>::infinity());
   return dist_m_[idx];
+}
+
+double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
+  *exact = true;
+  const CellIndex c = grid_->ToCell(p);
+  if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
+  const std::size_t idx = grid_->Index(c);
+  Settle(idx, within_m);
+  if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];
+  // Every open cell is at least open_.front() from the start, and so is p.
+  *exact = false;
+  return open_.front().first;
 }
 
 }  // namespace roomex

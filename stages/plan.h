@@ -73,11 +73,16 @@ class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
+  // The same, settling cells no farther than `within_m` from the start: exact (and
+  // *exact true) when p's distance is at most within_m or p is known unreachable
+  // (infinity); otherwise a lower bound on it, more than within_m (*exact false).
+  double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
   bool start_ok() const { return start_ok_; }
   std::size_t cells_settled() const { return settled_; }
 
  private:
-  void SettleUntilFinal(std::size_t idx) const;
+  // Settles cells until cell idx is final or the nearest open cell is beyond limit_m.
+  void Settle(std::size_t idx, double limit_m) const;
   const OccupancyGrid* grid_;
   PlanOptions options_;
   double squeeze_clearance_m_ = 0.0;

@@ -168,6 +168,7 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
                {"status", ToString(c.status)}};
     if (c.status == Candidate::Status::kOk) {
       cj["path_m"] = c.path_m;
+      if (!c.path_exact) cj["path_is_lower_bound"] = true;
       cj["distance_term"] = c.distance_term;
       cj["angle_term"] = c.angle_term;
       cj["score"] = c.score;

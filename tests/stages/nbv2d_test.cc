@@ -102,5 +102,48 @@ TEST(Nbv2dTest, BlockedSpotMovesToTheNearestFreeOne) {
   EXPECT_LT(r.candidates[0].position_world.x(), 8.0);
 }
 
+// A corridor [0, 80] x [0, 3] explored, with jump edges every 4 m along its far wall
+// (y = 3, unknown beyond) and one at its end; walls between the rooms are left out.
+TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOneWins) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {80, 0}, {80, 3}, {0, 3}}});
+  std::vector<Vec2> wall;
+  for (double x = 0; x <= 80; x += 0.02) wall.push_back({x, -0.02});
+  g.MarkOccupied(wall);
+  g.UpdateTraversable();
+  std::vector<JumpEdge> jumps;
+  for (double x = 2; x < 78; x += 4) jumps.push_back({{{x + 1, 3}, {x, 3}}});
+  jumps.push_back({{{80, 0.5}, {80, 2.5}}});
+  for (const Vec2 robot : {Vec2(5, 1.5), Vec2(40, 1.5), Vec2(77, 1.5)}) {
+    for (const std::vector<Vec2>& visited :
+         {std::vector<Vec2>{robot}, std::vector<Vec2>{{3.5, 2.4}, {7.5, 2.4}, {11.5, 2.4}}}) {
+      Nbv2dOptions all, bounded;
+      all.exact_path_m = 0.0;
+      bounded.exact_path_m = 10.0;
+      const DistanceField df_all(g, robot), df_bounded(g, robot);
+      const Nbv2dResult a = Nbv2d(all, 30.0).Run(jumps, g, df_all, visited, {});
+      const Nbv2dResult b = Nbv2d(bounded, 30.0).Run(jumps, g, df_bounded, visited, {});
+      SCOPED_TRACE("robot at " + std::to_string(robot.x()));
+      ASSERT_GE(a.best, 0);
+      ASSERT_EQ(a.best, b.best);
+      const Candidate& ca = a.candidates[a.best];
+      const Candidate& cb = b.candidates[b.best];
+      EXPECT_TRUE(cb.path_exact);
+      EXPECT_NEAR(ca.score, cb.score, 1e-9);
+      EXPECT_NEAR(ca.path_m, cb.path_m, 1e-9);
+      EXPECT_LE((ca.position_world - cb.position_world).norm(), 1e-9);
+      // Every candidate left with a bound has a path at least that long.
+      for (std::size_t k = 0; k < b.candidates.size(); ++k)
+        if (b.candidates[k].status == Candidate::Status::kOk && !b.candidates[k].path_exact) {
+          EXPECT_GT(b.candidates[k].path_m, bounded.exact_path_m);
+          EXPECT_LE(b.candidates[k].path_m, a.candidates[k].path_m + 1e-6);
+          EXPECT_GE(b.candidates[k].score, a.candidates[k].score - 1e-9);
+        }
+      if (robot.x() == 40.0)  // a near frontier wins: the far ends of the corridor are never settled
+        EXPECT_LT(df_bounded.cells_settled(), df_all.cells_settled() / 2);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace roomex

@@ -144,9 +144,8 @@ bool Nbv3d::Visible(const VoxelModel& model, const Eigen::Vector3d& origin, doub
   return cur == target;
 }
 
-Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
-                       const std::vector<Vec2>& visited) const {
-  Nbv3dResult out;
+std::vector<Nbv3d::Target> Nbv3d::Targets(const VoxelModel& model, Nbv3dResult* result) const {
+  Nbv3dResult& out = *result;
   const Eigen::Vector3i& dims = model.dims();
   // Frontier: unseen voxels of the footprint next to an empty voxel.
   static const int kNeighbours[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
@@ -183,44 +182,13 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
         }
     out.undersampled = static_cast<int>(out.undersampled_voxels.size());
   }
+  return targets;
+}
+
+void Nbv3d::Score(const VoxelModel& model, const std::vector<Target>& targets, int stride,
+                  int headings, Nbv3dResult* result) const {
+  Nbv3dResult& out = *result;
   const int n_targets = static_cast<int>(targets.size());
-
-  // Candidates at scanner height.
-  const int layer = model.Layer(sensor_.mount_height_m);
-  if (layer < 0 || layer >= dims.z()) {
-    out.room_done = true;
-    out.outcome = Nbv3dResult::Outcome::kNoScannerLayer;
-    return out;
-  }
-  const int stride =
-      std::max(1, static_cast<int>(std::lround(options_.candidate_step_m / model.voxel_size_m())));
-  const BodyCheck body(model, body_);
-  const bool full_circle = sensor_.azimuth_max_deg - sensor_.azimuth_min_deg >= 360.0 - 1e-9;
-  const int headings = full_circle ? 1 : options_.headings;
-  for (int y = 0; y < dims.y(); y += stride)
-    for (int x = 0; x < dims.x(); x += stride) {
-      if (!model.InFootprint(x, y) || model.State(x, y, layer) != VoxelState::kEmpty) continue;
-      Candidate3d c;
-      c.voxel = VoxelIndex(x, y, layer);
-      const Eigen::Vector3d centre = model.Center(c.voxel);
-      c.sensor_world = Eigen::Vector3d(centre.x(), centre.y(), sensor_.mount_height_m);
-      const Vec2 xy = centre.head<2>();
-      bool spent = false;
-      for (const Vec2& p : visited) spent |= (p - xy).norm() < options_.revisit_radius_m;
-      if (spent) continue;
-      if (!body.Free(xy)) {
-        ++out.rejected_collision;
-        continue;
-      }
-      c.path_m = distances.DistanceM(xy);
-      if (!std::isfinite(c.path_m)) {
-        ++out.rejected_unreachable;
-        continue;
-      }
-      out.candidates.push_back(c);
-    }
-  out.potential_positions = static_cast<int>(out.candidates.size());
-
   // Score candidates against every target, in parallel over candidates: first those on
   // a lattice coarse_step_m apart, then every candidate within that step of the best
   // few of them (the gain changes little over a step: this finds the best at a fraction
@@ -294,6 +262,49 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
     if (out.best < 0 || better(static_cast<int>(i), out.best)) out.best = static_cast<int>(i);
     ++out.scored;
   }
+}
+
+Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
+                       const std::vector<Vec2>& visited) const {
+  Nbv3dResult out;
+  const Eigen::Vector3i& dims = model.dims();
+  const std::vector<Target> targets = Targets(model, &out);
+  // Candidates at scanner height.
+  const int layer = model.Layer(sensor_.mount_height_m);
+  if (layer < 0 || layer >= dims.z()) {
+    out.room_done = true;
+    out.outcome = Nbv3dResult::Outcome::kNoScannerLayer;
+    return out;
+  }
+  const int stride =
+      std::max(1, static_cast<int>(std::lround(options_.candidate_step_m / model.voxel_size_m())));
+  const BodyCheck body(model, body_);
+  for (int y = 0; y < dims.y(); y += stride)
+    for (int x = 0; x < dims.x(); x += stride) {
+      if (!model.InFootprint(x, y) || model.State(x, y, layer) != VoxelState::kEmpty) continue;
+      Candidate3d c;
+      c.voxel = VoxelIndex(x, y, layer);
+      const Eigen::Vector3d centre = model.Center(c.voxel);
+      c.sensor_world = Eigen::Vector3d(centre.x(), centre.y(), sensor_.mount_height_m);
+      const Vec2 xy = centre.head<2>();
+      bool spent = false;
+      for (const Vec2& p : visited) spent |= (p - xy).norm() < options_.revisit_radius_m;
+      if (spent) continue;
+      if (!body.Free(xy)) {
+        ++out.rejected_collision;
+        continue;
+      }
+      c.path_m = distances.DistanceM(xy);
+      if (!std::isfinite(c.path_m)) {
+        ++out.rejected_unreachable;
+        continue;
+      }
+      out.candidates.push_back(c);
+    }
+  out.potential_positions = static_cast<int>(out.candidates.size());
+
+  const bool full_circle = sensor_.azimuth_max_deg - sensor_.azimuth_min_deg >= 360.0 - 1e-9;
+  Score(model, targets, stride, full_circle ? 1 : options_.headings, &out);
   out.best_visible = out.best >= 0 ? out.candidates[out.best].visible : 0;
   if (out.best < 0) {
     out.room_done = true;

@@ -125,6 +125,12 @@ class Nbv3d {
   };
   bool Gains(const VoxelModel& model, const Eigen::Vector3d& sensor_world, double yaw_rad,
              const Target& t) const;
+  // The frontier voxels and, with the density criterion, the undersampled surface
+  // voxels (filling their counts and lists in *out).
+  std::vector<Target> Targets(const VoxelModel& model, Nbv3dResult* out) const;
+  // Each candidate's gain (coarse lattice, then around its best), PS, and the best.
+  void Score(const VoxelModel& model, const std::vector<Target>& targets, int stride,
+             int headings, Nbv3dResult* out) const;
   Nbv3dOptions options_;
   SensorOptions sensor_;
   BodyOptions body_;

@@ -133,6 +133,36 @@ void SaveOracle(const std::string& file, const sim::OracleResult& r) {
   fs::create_directories(fs::path(file).parent_path(), ec);
   io::WriteFileAtomic(file, out.str());
 }
+// Where the surface is missed, room by room (into the report and
+// figures/coverage_rooms.svg), and the coverage at every tolerance
+// (figures/coverage_curve.svg).
+void WriteCoverageByRoom(const Session& session, const sim::World& world,
+                         const sim::SurfaceSamples& samples,
+                         const std::vector<std::uint8_t>& covered,
+                         const std::vector<std::uint8_t>& seeable, ExploreMode mode,
+                         io::RunReport* report) {
+  const bool have_oracle = !seeable.empty();
+  std::vector<io::ShadedRoom> shaded;
+  for (const sim::RoomCoverage& c :
+       sim::CoverageByRoom(world.rooms, samples, covered, seeable, world.wall_height_m)) {
+    report->coverage_by_room.push_back({c.name, c.samples, c.coverage, c.of_oracle});
+    shaded.push_back({c.name, world.rooms[c.room].polygon, have_oracle ? c.of_oracle : c.coverage});
+  }
+  char title[160];
+  std::snprintf(title, sizeof(title), "surface covered at %.2f m, per room%s",
+                report->coverage_tolerance_m, have_oracle ? ", of what the oracle covers" : "");
+  if (!shaded.empty())
+    io::WriteRoomShareSvg(session.folder().FigurePath("coverage_rooms.svg"), title, shaded);
+  io::LineChart chart;
+  chart.title = "coverage of the true surfaces against the tolerance";
+  chart.x_label = "tolerance (m)";
+  chart.y_label = "covered fraction";
+  chart.log_x = true;
+  chart.series.push_back({std::string(ToString(mode)), report->coverage_curve});
+  if (have_oracle) chart.series.push_back({"oracle", report->coverage_oracle_curve, true});
+  io::WriteFileAtomic(session.folder().FigurePath("coverage_curve.svg"), io::LineChartSvg(chart));
+}
+
 }  // namespace
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
@@ -283,27 +313,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     const std::vector<std::uint8_t> covered = scorer.Covered();
     sim::WriteCoverageFigure(session.folder().FigurePath("coverage.png"), world, samples, covered,
                              scan_positions, seeable);
-    // Where the surface is missed, room by room, and the coverage at every tolerance.
-    std::vector<io::ShadedRoom> shaded;
-    for (const sim::RoomCoverage& c :
-         sim::CoverageByRoom(world.rooms, samples, covered, seeable, world.wall_height_m)) {
-      report.coverage_by_room.push_back({c.name, c.samples, c.coverage, c.of_oracle});
-      for (const sim::TrueRoom& t : world.rooms)
-        if (t.name == c.name) shaded.push_back({c.name, t.polygon, have_oracle ? c.of_oracle : c.coverage});
-    }
-    char title[160];
-    std::snprintf(title, sizeof(title), "surface covered at %.2f m, per room%s", coverage.tolerance_m,
-                  have_oracle ? ", of what the oracle covers" : "");
-    if (!shaded.empty())
-      io::WriteRoomShareSvg(session.folder().FigurePath("coverage_rooms.svg"), title, shaded);
-    io::LineChart chart;
-    chart.title = "coverage of the true surfaces against the tolerance";
-    chart.x_label = "tolerance (m)";
-    chart.y_label = "covered fraction";
-    chart.log_x = true;
-    chart.series.push_back({std::string(ToString(options.explore.mode)), report.coverage_curve});
-    if (have_oracle) chart.series.push_back({"oracle", report.coverage_oracle_curve, true});
-    io::WriteFileAtomic(session.folder().FigurePath("coverage_curve.svg"), io::LineChartSvg(chart));
+    WriteCoverageByRoom(session, world, samples, covered, seeable, options.explore.mode, &report);
   }
   report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -339,6 +339,7 @@ std::vector<RoomCoverage> CoverageByRoom(const std::vector<TrueRoom>& rooms,
   std::vector<RoomCoverage> out(rooms.size());
   std::vector<int> hits(rooms.size(), 0), seen_hits(rooms.size(), 0);
   for (std::size_t r = 0; r < rooms.size(); ++r) {
+    out[r].room = r;
     out[r].name = rooms[r].name;
     if (!seeable.empty()) out[r].seeable = 0;
   }

@@ -82,6 +82,7 @@ class CoverageScorer {
 // sample moved 5 cm along its normal lies in the room's polygon, between the floor and
 // the ceiling).
 struct RoomCoverage {
+  std::size_t room = 0;       // index into the rooms given
   std::string name;
   int samples = 0;            // samples of the room's surfaces
   double coverage = 0.0;      // covered fraction of them

@@ -233,7 +233,7 @@ void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
           std::min(width_ - 1, static_cast<int>(std::floor((xs[i + 1] - origin_.x()) / res - 0.5)));
       for (int ix = x0; ix <= x1; ++ix) {
         std::uint8_t& f = flags_[static_cast<std::size_t>(iy) * width_ + ix];
-        if (!(f & kExplored)) new_explored_.Extend(ix, iy);
+        Changed(f, f | kExplored, ix, iy);
         f |= kExplored;
       }
     }

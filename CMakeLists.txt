@@ -24,7 +24,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # was built with MPI and requires MPI::MPI_C. Find it explicitly so a missing MPI is a
 # clear error here rather than an obscure one inside VTK's config.
 find_package(MPI REQUIRED COMPONENTS C)
-find_package(PCL 1.12 REQUIRED COMPONENTS common io filters kdtree search)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io filters kdtree search features registration)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 find_package(CGAL 5 REQUIRED)
@@ -44,6 +44,11 @@ target_link_libraries(roomex_pcl INTERFACE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBR
   ${PCL_FILTERS_LIBRARIES} ${PCL_KDTREE_LIBRARIES} ${PCL_SEARCH_LIBRARIES} Eigen3::Eigen)
 string(REPLACE "-D" "" _pcl_defs "${PCL_DEFINITIONS}")
 set_property(TARGET roomex_pcl PROPERTY INTERFACE_COMPILE_DEFINITIONS "${_pcl_defs}")
+# Scan registration (GICP, NDT, point-to-plane ICP) and the normals it needs: linked
+# PRIVATE by stages/register.cc alone.
+add_library(roomex_pcl_registration INTERFACE)
+target_link_libraries(roomex_pcl_registration INTERFACE roomex_pcl ${PCL_REGISTRATION_LIBRARIES}
+  ${PCL_FEATURES_LIBRARIES})
 
 add_library(roomex_octomap INTERFACE)
 target_include_directories(roomex_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})

@@ -25,7 +25,6 @@
 #include "io/report/chart.h"
 #include "io/report/run_folder.h"
 #include "sim/coverage.h"
-#include "sim/room_score.h"
 #include "sim/surface_samples.h"
 #include "sim/world.h"
 #include "sim/world_generator.h"
@@ -83,42 +82,13 @@ std::vector<std::string> ParseModes(const std::string& s) {
   return v;
 }
 
-// The detected rooms scored against the world's true rooms as bench rooms scores them
-// (sim/room_score.h), on a 0.1 m raster of the floor, into <run>/room_score.json.
-void ScoreRooms(const sim::World& world, const io::RunReport& report, const std::string& run_dir) {
-  if (world.rooms.empty() || report.rooms.empty()) return;
-  constexpr double kRes = 0.1;
-  Eigen::AlignedBox2d box;
-  std::vector<Ring2> truth, detected;
-  for (const sim::TrueRoom& r : world.rooms) {
-    truth.push_back(r.polygon);
-    for (const Vec2& v : r.polygon) box.extend(v);
-  }
-  for (const Room& r : report.rooms) detected.push_back(r.polygon);
-  if (box.min().minCoeff() < 0.0 || box.max().maxCoeff() > 2000.0) return;  // floors from (0, 0)
-  const int w = static_cast<int>(std::ceil(box.max().x() / kRes)) + 1;
-  const int h = static_cast<int>(std::ceil(box.max().y() / kRes)) + 1;
-  const sim::LabelImage t = sim::RasterizeRooms(truth, w, h, kRes);
-  const sim::LabelImage d = sim::RasterizeRooms(detected, w, h, kRes);
-  std::vector<std::uint8_t> inside(t.labels.size());
-  for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = t.labels[i] > 0;
-  const sim::SegmentationScore s = sim::Score(d, t, inside);
-  const Json j = {{"precision_room_mean", s.precision_room_mean},
-                  {"recall_room_mean", s.recall_room_mean},
-                  {"mean_iou", s.mean_iou},
-                  {"detected_rooms", s.detected_rooms},
-                  {"true_rooms", s.gt_rooms}};
-  io::WriteFileAtomic((fs::path(run_dir) / "room_score.json").string(), j.dump(1));
-}
-
 // The child's part: one exploration, its rooms scored, then (when asked) the coverage of
 // the scans so far after every k-th scan, into <run>/coverage_vs_scans.json.
 int RunChild(const ExploreArgs& a, bool curve) {
   std::ofstream progress(fs::path(a.out_dir).string() + ".progress");
   const ExploreOutcome o = RunSimulatedExploration(a, progress);
-  const sim::World world = sim::World::LoadAny(a.world_path, a.floor_plan);
-  ScoreRooms(world, o.report, o.run_dir);
   if (!curve) return 0;
+  const sim::World world = sim::World::LoadAny(a.world_path, a.floor_plan);
   sim::CoverageOptions c = a.coverage;
   c.tolerance_m = o.report.coverage_tolerance_m > 0 ? o.report.coverage_tolerance_m : 0.4;
   c.curve_tolerances_m = {c.tolerance_m};
@@ -343,8 +313,7 @@ int BenchScale(int argc, char** argv) {
         }
         const fs::path cv = fs::path(e.out_dir) / "coverage_vs_scans.json";
         if (fs::exists(cv)) std::ifstream(cv) >> row.curve;
-        const fs::path rs = fs::path(e.out_dir) / "room_score.json";
-        if (fs::exists(rs)) std::ifstream(rs) >> row.room_score;
+        if (row.report.contains("room_score")) row.room_score = row.report["room_score"];
         const Json& p = row.report;
         std::cout << "  " << std::left << std::setw(10) << b.name << " " << std::setw(8) << mode
                   << " " << std::setw(9) << p.value("status", "?") << " scans " << std::setw(4)

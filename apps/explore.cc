@@ -27,6 +27,8 @@
 #include "io/report/svg.h"
 #include "io/report/voxel_figure.h"
 #include "sim/ground_truth.h"
+#include "sim/odometry.h"
+#include "sim/room_score.h"
 #include "sim/robot.h"
 #include "sim/scanner.h"
 #include "sim/world.h"
@@ -133,6 +135,36 @@ void SaveOracle(const std::string& file, const sim::OracleResult& r) {
   fs::create_directories(fs::path(file).parent_path(), ec);
   io::WriteFileAtomic(file, out.str());
 }
+// The detected rooms scored against the world's true rooms as bench rooms scores them
+// (sim/room_score.h), on a 0.1 m raster of the floor; not scored (detected_rooms -1) when
+// the world names no rooms or lies outside [0, 2000] m.
+io::RunReport::RoomScore ScoreRooms(const sim::World& world, const io::RunReport& report) {
+  io::RunReport::RoomScore score;
+  if (world.rooms.empty() || report.rooms.empty()) return score;
+  constexpr double kRes = 0.1;
+  Eigen::AlignedBox2d box;
+  std::vector<Ring2> truth, detected;
+  for (const sim::TrueRoom& r : world.rooms) {
+    truth.push_back(r.polygon);
+    for (const Vec2& v : r.polygon) box.extend(v);
+  }
+  for (const Room& r : report.rooms) detected.push_back(r.polygon);
+  if (box.min().minCoeff() < 0.0 || box.max().maxCoeff() > 2000.0) return score;
+  const int w = static_cast<int>(std::ceil(box.max().x() / kRes)) + 1;
+  const int h = static_cast<int>(std::ceil(box.max().y() / kRes)) + 1;
+  const sim::LabelImage t = sim::RasterizeRooms(truth, w, h, kRes);
+  const sim::LabelImage d = sim::RasterizeRooms(detected, w, h, kRes);
+  std::vector<std::uint8_t> inside(t.labels.size());
+  for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = t.labels[i] > 0;
+  const sim::SegmentationScore s = sim::Score(d, t, inside);
+  score.precision_room_mean = s.precision_room_mean;
+  score.recall_room_mean = s.recall_room_mean;
+  score.mean_iou = s.mean_iou;
+  score.detected_rooms = s.detected_rooms;
+  score.true_rooms = s.gt_rooms;
+  return score;
+}
+
 // Where the surface is missed, room by room (into the report and
 // figures/coverage_rooms.svg), and the coverage at every tolerance
 // (figures/coverage_curve.svg).
@@ -167,15 +199,35 @@ void WriteCoverageByRoom(const Session& session, const sim::World& world,
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::World world = sim::World::LoadAny(Resolve(args.world_path), args.floor_plan);
   PipelineOptions options;
   const std::string config = Resolve(args.config_path);
   if (!config.empty()) options = io::LoadPipelineConfig(config);
+  // An OctoMap world's drivable space and start are found for the robot of the config.
+  sim::OctoMapWorldOptions octomap_world;
+  octomap_world.robot_radius_m = options.grid.robot_radius_m;
+  octomap_world.body_min_m = options.slice.obstacle_min_m;
+  octomap_world.body_max_m = options.slice.obstacle_max_m;
+  const sim::World world =
+      sim::World::LoadAny(Resolve(args.world_path), args.floor_plan, {}, octomap_world);
   if (args.mode) options.explore.mode = *args.mode;
   if (args.max_scans) options.explore.max_scans = *args.max_scans;
   if (args.rooms_in_3d) options.explore.rooms_in_3d = *args.rooms_in_3d;
   if (args.criterion) options.nbv3d.criterion = *args.criterion;
+  if (args.register_scans) options.registration.enabled = *args.register_scans;
+  else if (args.drift > 0) options.registration.enabled = true;
+  if (args.register_method) options.registration.method = *args.register_method;
   options.Validate();
+  sim::OdometryOptions odometry_options = sim::OdometryOptions::None();
+  if (args.drift > 0) {
+    const sim::OdometryOptions typical;
+    odometry_options.trans_sigma_m_per_sqrt_m = args.drift * typical.trans_sigma_m_per_sqrt_m;
+    odometry_options.yaw_sigma_rad_per_sqrt_m = args.drift * typical.yaw_sigma_rad_per_sqrt_m;
+    odometry_options.yaw_sigma_rad_per_sqrt_rad = args.drift * typical.yaw_sigma_rad_per_sqrt_rad;
+    odometry_options.yaw_bias_rad_per_m = args.drift * typical.yaw_bias_rad_per_m;
+    odometry_options.seed = args.drift_seed;
+  }
+  // Poses differ from the truth when the odometry drifts or registration moves them.
+  const bool poses_estimated = odometry_options.Drifts() || options.registration.enabled;
 
   ExploreOutcome out;
   out.run_dir = args.out_dir;
@@ -211,6 +263,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   io::RunReport& report = session.report();
   report.connected_free_area_m2 = truth.connected_free_area_m2;
   std::string status = "max_scans";
+  if (!args.quiet && !world.note.empty()) progress << "  world: " << world.note << "\n";
   if (!args.quiet)
     progress << "roomex explore: world " << world.name << " (" << world.mesh.triangles.size()
              << " triangles), sensor " << options.sensor.name << ", mode "
@@ -219,12 +272,30 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
              << " m^2\n  run folder: " << args.out_dir << "\n";
 
   std::vector<Vec2> scan_positions;
+  sim::Odometry odometry(odometry_options, robot.pose());
+  std::vector<Eigen::Isometry3d> true_sensor_poses;  // of the scans the pipeline accepted
   for (int i = 0; i < options.explore.ScanLimit(
                           session.explorer().exploration_polygon().AreaM2()); ++i) {
     const Pose2 pose = robot.pose();
-    const Scan scan = scanner.Take(sim::SensorPoseAt(pose, options.sensor), i, static_cast<double>(i));
+    const Eigen::Isometry3d T_true = sim::SensorPoseAt(pose, options.sensor);
+    // Taken at the true pose; the pipeline is told the odometry's.
+    Scan scan = scanner.Take(T_true, i, static_cast<double>(i));
+    scan.T_world_sensor = sim::SensorPoseAt(odometry.reported(), options.sensor);
     scan_positions.push_back(pose.xy());
     Decision d = session.Process(scan, pose);
+    if (!d.scan_refused) true_sensor_poses.push_back(T_true);
+    // Goals are in the map's frame. The robot drives to where the goal lies relative to
+    // the pose the scan entered the map with, from where it truly stands.
+    const Eigen::Isometry3d T_used =
+        d.registration.status != RegisterResult::Status::kDisabled ? d.registration.T_world_sensor
+                                                                   : scan.T_world_sensor;
+    const Eigen::Isometry3d T_true_map = T_true * T_used.inverse();
+    const double yaw_true_map = std::atan2(T_true_map.linear()(1, 0), T_true_map.linear()(0, 0));
+    auto to_true = [&](const Vec2& goal_map) -> Vec2 {
+      if (!poses_estimated) return goal_map;
+      return (T_true_map * Eigen::Vector3d(goal_map.x(), goal_map.y(), T_used.translation().z()))
+          .head<2>();
+    };
     if (i == 0 && session.explorer().grid().width() == 0)
       throw std::runtime_error(world.name + ": the first scan, from the start (" +
                                std::to_string(pose.x_m) + ", " + std::to_string(pose.y_m) +
@@ -234,9 +305,11 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     int unreachable_now = 0;
     sim::Robot::MoveResult move;
     while (d.kind == Decision::Kind::kGoal) {
-      move = robot.DriveTo(d.goal.xy());
+      move = robot.DriveTo(to_true(d.goal.xy()));
       if (move.status == sim::Robot::MoveStatus::kArrived) {
-        if (d.planner == Decision::Planner::k3d) robot.TurnTo(d.goal.yaw_rad);
+        if (d.planner == Decision::Planner::k3d)
+          robot.TurnTo(d.goal.yaw_rad + (poses_estimated ? yaw_true_map : 0.0));
+        odometry.Follow(pose, move.path_world, robot.pose());
         break;
       }
       ++unreachable_now;
@@ -255,6 +328,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
       break;
     }
   }
+  if (poses_estimated) session.SetReferencePoses("truth", true_sensor_poses);
   session.Finish(status, robot.path_length_m());
   const DenseModel& dense = session.explorer().dense();
 
@@ -315,6 +389,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
                              scan_positions, seeable);
     WriteCoverageByRoom(session, world, samples, covered, seeable, options.explore.mode, &report);
   }
+  report.room_score = ScoreRooms(world, report);
   report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   session.WriteReport();
@@ -350,6 +425,12 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
                << " (figures/coverage_rooms.svg)";
     }
   }
+  if (!args.quiet && report.room_score.detected_rooms >= 0)
+    progress << "\n  rooms against the true rooms: precision " << std::setprecision(3)
+             << report.room_score.precision_room_mean << ", recall "
+             << report.room_score.recall_room_mean << " (" << report.room_score.detected_rooms
+             << " detected, " << report.room_score.true_rooms << " true)";
+  if (!args.quiet) progress << session.PoseLines();
   if (!args.quiet)
     progress << "\n  report: " << (fs::path(args.out_dir) / "report.json").string()
              << "\n  figures: " << (fs::path(args.out_dir) / "figures").string() << "/\n";
@@ -386,8 +467,8 @@ int Explore(int argc, char** argv) {
                "Runs a whole exploration in simulation: scan, decide, drive, until the "
                "exploration is done or at its maximum of scans; writes a run folder "
                "(report.json, figures/, model/). Exit code 0 when done, 3 otherwise.");
-  f.String("--world", "PATH", "YAML world, floor-plan PNG, STL or OBJ (default "
-                              "data/worlds/office.yaml)", &a.world_path)
+  f.String("--world", "PATH", "YAML world, floor-plan PNG, STL, OBJ or OctoMap .bt/.ot "
+                              "(default data/worlds/office.yaml)", &a.world_path)
       .String("--config", "PATH", "pipeline config (default configs/default.yaml)", &a.config_path)
       .Choice("--mode", "rooms: 2D between rooms, 3D inside; 2d: the 2D planner alone; "
                         "global3d: one 3D model of all (default: the config's)",
@@ -416,6 +497,24 @@ int Explore(int argc, char** argv) {
               "metres: a true surface sample within M of the model is covered (default 2 "
               "voxel edges of the dense model, 0.04 m)",
               {0.0, 1.0, /*lo_open=*/true}, &a.coverage_tolerance_m)
+      .Double("--drift", "F",
+              "odometry drift: the pipeline gets the odometry's poses, with F times a typical "
+              "differential-drive base's error (1: 2% of the distance, 0.5 deg per sqrt(m), "
+              "0.11 deg/m bias); 0 = the true poses (default)",
+              {0.0, 20.0}, &a.drift)
+      .Int("--drift-seed", "N", "seed of the odometry's error (default 1)", 0, 4294967295L,
+           &a.drift_seed)
+      .Choice("--register", "scan registration against the local map (default: the "
+                            "config's, on with --drift)",
+              std::vector<std::pair<std::string, bool>>{{"on", true}, {"off", false}},
+              &a.register_scans)
+      .Choice("--register-method", "registration by gicp, ndt or point_to_plane ICP (default: "
+                                   "the config's, gicp)",
+              std::vector<std::pair<std::string, RegisterOptions::Method>>{
+                  {"gicp", RegisterOptions::Method::kGicp},
+                  {"ndt", RegisterOptions::Method::kNdt},
+                  {"point_to_plane", RegisterOptions::Method::kPointToPlane}},
+              &a.register_method)
       .Switch("--quiet", "no progress lines", &a.quiet);
   if (!f.Parse(argc, argv, 2)) return 0;
   if (a.out_dir.empty()) {

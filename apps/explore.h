@@ -35,6 +35,13 @@ struct ExploreArgs {
   sim::CoverageOptions coverage;
   sim::OracleOptions oracle_options;
   bool export_models = true;           // model/dense.ply|pcd, building.ot|bt, room_<id>.ot
+  // Odometry drift: the typical base's error (sim::OdometryOptions) times this; 0 = the
+  // pipeline gets the true poses.
+  double drift = 0.0;
+  unsigned drift_seed = 1;
+  // Scan registration on or off (default: the config's, and on whenever drift is on).
+  std::optional<bool> register_scans;
+  std::optional<RegisterOptions::Method> register_method;  // overrides register.method
 };
 
 struct ExploreOutcome {

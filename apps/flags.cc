@@ -134,7 +134,8 @@ const std::vector<std::pair<std::string, io::PoseSource>>& PoseSourceChoices() {
   static const std::vector<std::pair<std::string, io::PoseSource>> choices = [] {
     std::vector<std::pair<std::string, io::PoseSource>> c;
     for (io::PoseSource s : {io::PoseSource::kAuto, io::PoseSource::kViewpoint,
-                             io::PoseSource::kKitti, io::PoseSource::kTum, io::PoseSource::k3dtk})
+                             io::PoseSource::kKitti, io::PoseSource::kTum, io::PoseSource::k3dtk,
+                             io::PoseSource::k3dtkOdometry})
       c.emplace_back(io::ToString(s), s);
     return c;
   }();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -151,6 +152,7 @@ void AddSequenceToReport(const std::string& run_dir, const ProcessOutcome& o,
                    {"pose_note", o.pose_note},
                    {"world_z_offset_m", o.world_z_offset_m},
                    {"floor_note", o.floor_note},
+                   {"register_note", o.register_note},
                    {"scans_in_sequence", o.scans_in_sequence},
                    {"near_returns_dropped", o.near_returns_dropped},
                    {"scans_skipped", static_cast<int>(o.skipped.size())},
@@ -240,6 +242,36 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
   out.world_z_offset_m = so.world_z_offset_m;
   out.pose_source = reader->pose_source();
   out.pose_note = reader->pose_note();
+  if (args.register_scans) {
+    options.registration.enabled = true;
+    bool all_identity = reader->size() > 1;
+    const Eigen::Isometry3d first = reader->poses().empty() ? Eigen::Isometry3d::Identity()
+                                                            : reader->poses().front();
+    for (const Eigen::Isometry3d& T : reader->poses())
+      all_identity = all_identity && T.isApprox(first, 1e-9);
+    if (all_identity) options.registration.odometry = false;
+    out.register_note = std::string("register: ") + ToString(options.registration.method) +
+                        (all_identity ? "; every pose is the same, so there is no odometry: each "
+                                        "scan is seeded by the last one and searched over " +
+                                            std::to_string(options.registration.yaw_seeds) +
+                                            " headings"
+                                      : "; seeded by the recorded poses as odometry");
+  }
+  // The reference poses, read like the sequence's own (the same floor offset).
+  std::vector<Eigen::Isometry3d> reference;
+  std::string reference_name;
+  if (args.reference_poses) {
+    io::SequenceOptions ro = so;
+    ro.pose_source = *args.reference_poses;
+    ro.pose_file = args.reference_pose_file;
+    const io::SequenceReader ref(args.dir, ro);
+    if (ref.size() != reader->size())
+      throw std::runtime_error(args.dir + ": the reference poses (" + ref.pose_note() + ") cover " +
+                               std::to_string(ref.size()) + " scans, the sequence " +
+                               std::to_string(reader->size()));
+    reference = ref.poses();
+    reference_name = io::ToString(ref.pose_source());
+  }
 
   SessionOptions session_options;
   session_options.out_dir = args.out_dir;
@@ -255,12 +287,14 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
              << io::ToString(reader->scan_format()) << " scans in " << reader->scan_dir()
              << "\n  poses: " << out.pose_note << "\n  floor: "
              << (out.floor_note.empty() ? "as recorded (z = 0 is the floor)" : out.floor_note)
+             << (out.register_note.empty() ? "" : "\n  " + out.register_note)
              << "\n  mode " << ToString(options.explore.mode) << ", sensor "
              << options.sensor.name << ", run folder " << args.out_dir << "\n"
              << (floor_warning.empty() ? "" : "  note: " + floor_warning + "\n") << std::flush;
   if (!floor_warning.empty()) out.floor_note += "; " + floor_warning;
 
   std::vector<Vec2> positions;
+  std::vector<Eigen::Isometry3d> reference_used;  // of the scans the pipeline accepted
   double path_m = 0.0;
   bool last_done = false;
   bool floor_checked = args.floor_auto || args.floor_z_m.has_value();
@@ -286,6 +320,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
     if (!positions.empty()) path_m += (robot.xy() - positions.back()).norm();
     positions.push_back(robot.xy());
     const Decision d = session.Process(s->scan, robot);
+    if (!d.scan_refused && i < reference.size()) reference_used.push_back(reference[i]);
     session.Settle(d, robot, "recorded", positions);
     last_done = d.kind == Decision::Kind::kExplorationDone;
     if (!args.quiet)
@@ -295,6 +330,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
   const std::string status = total < reader->size() ? "max_scans"
                              : last_done            ? "done"
                                                     : "sequence_end";
+  if (!reference.empty()) session.SetReferencePoses(reference_name, reference_used);
   session.Finish(status, path_m);
   io::RunReport& report = session.report();
   report.wall_time_s =
@@ -315,6 +351,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
     if (out.near_returns_dropped)
       progress << "; " << out.near_returns_dropped << " returns nearer than sensor.min_range_m = "
                << Fixed(options.sensor.min_range_m, 2) << " m dropped";
+    progress << session.PoseLines();
     progress << "\n  report: " << (fs::path(args.out_dir) / "report.json").string()
              << "\n  figures: " << (fs::path(args.out_dir) / "figures").string() << "/\n";
   }
@@ -357,6 +394,15 @@ int Process(int argc, char** argv) {
               std::vector<std::string>{"auto"}, [&](const std::string&) { a.floor_auto = true; })
       .Switch("--no-scan-figures", "only the final figures, no figures/scan_NNN.svg",
               &a.figure_per_scan, false)
+      .Switch("--register", "register each scan against the scans before it (PCL GICP by "
+                            "default, register.method), seeded by the recorded poses; poses "
+                            "that are all the same are taken as none",
+              &a.register_scans, true)
+      .Choice("--reference-poses", "measure the poses used against these (another pose source "
+                                   "of the same sequence, e.g. 3dtk for the .frames)",
+              PoseSourceChoices(), &a.reference_poses)
+      .String("--reference-pose-file", "PATH", "the reference's KITTI or TUM file",
+              &a.reference_pose_file)
       .Switch("--quiet", "no header, progress or summary lines", &a.quiet);
   if (!f.Parse(argc, argv, 2)) return 0;
   if (!a.pose_file.empty() && a.pose_source != io::PoseSource::kAuto &&

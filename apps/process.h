@@ -73,6 +73,13 @@ struct ProcessArgs {
   bool figure_per_scan = true;          // figures/scan_NNN.svg
   bool export_models = true;            // model/dense.ply|pcd, building.ot|bt, room_<id>.ot
   bool quiet = false;                   // no header, progress or summary lines
+  // Register each scan against the scans before it (stages/register.h); poses that are
+  // all the identity are taken as no odometry at all.
+  bool register_scans = false;
+  // Poses to measure the used ones against (another source of the same sequence, e.g.
+  // 3dtk's registered .frames for a run on its odometry); unset: none.
+  std::optional<io::PoseSource> reference_poses;
+  std::string reference_pose_file;      // its KITTI/TUM file, for kitti or tum
 };
 
 struct SkippedScan {
@@ -88,6 +95,8 @@ struct ProcessOutcome {
   std::string pose_note;               // which pose source and why
   double world_z_offset_m = 0.0;       // m, added to every pose's z
   std::string floor_note;              // how the offset was chosen
+  std::string register_note;           // how the scans were registered, or ""
+
   int scans_in_sequence = 0;
   std::uint64_t near_returns_dropped = 0;  // nearer than sensor.min_range_m to the sensor
   std::vector<SkippedScan> skipped;    // unreadable scans, in order

@@ -1,5 +1,6 @@
 #include "apps/session.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -130,6 +131,38 @@ Decision Session::Process(const Scan& scan, const Pose2& robot) {
   }
   report_.far_points_dropped += d.far_points_dropped;
   ++report_.scans;
+  const bool registered = d.registration.status != RegisterResult::Status::kDisabled;
+  report_.poses_reported.push_back(scan.T_world_sensor);
+  report_.poses_used.push_back(registered ? d.registration.T_world_sensor : scan.T_world_sensor);
+  if (registered) ++report_.registration_status[ToString(d.registration.status)];
+  if (registered && d.registration.map_points > 0)
+    report_.registration_distances_m.emplace_back(d.registration.median_distance_seed_m,
+                                                  d.registration.median_distance_m);
+  {
+    // Every k-th return within 5 cm of the sensor's horizontal plane, for the pose figure.
+    std::vector<Eigen::Vector3f> band;
+    if (scan.points_sensor) {
+      std::size_t in_band = 0;
+      for (const pcl::PointXYZ& p : *scan.points_sensor) in_band += std::abs(p.z) <= 0.05f;
+      const std::size_t step = std::max<std::size_t>(1, in_band / pose_figure_quota_);
+      std::size_t k = 0;
+      for (const pcl::PointXYZ& p : *scan.points_sensor)
+        if (std::abs(p.z) <= 0.05f && std::isfinite(p.x) && k++ % step == 0)
+          band.push_back(p.getVector3fMap());
+    }
+    pose_figure_total_ += band.size();
+    band_points_sensor_.push_back(std::move(band));
+    if (pose_figure_total_ > kPoseFigurePoints) {
+      pose_figure_total_ = 0;
+      for (auto& points : band_points_sensor_) {
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < points.size(); i += 2) points[kept++] = points[i];
+        points.resize(kept);
+        pose_figure_total_ += kept;
+      }
+      pose_figure_quota_ = std::max<std::size_t>(4, pose_figure_quota_ / 2);
+    }
+  }
   report_.times_per_scan.push_back(d.times_ms);
   if (d.has_nbv3d && d.room >= 0 && session_.figure_per_scan && explorer_->voxel_model()) {
     io::VoxelFigureOptions fo;
@@ -286,6 +319,23 @@ void Session::Finish(const std::string& status, double path_length_m) {
         report_.files["room_" + std::to_string(r) + "_ot"] =
             "model/room_" + std::to_string(r) + ".ot";
   }
+  if (!reference_poses_.empty()) {
+    report_.pose_reference = reference_name_;
+    report_.pose_errors["reported_vs_" + reference_name_] =
+        ComputeTrajectoryError(report_.poses_reported, reference_poses_);
+    if (!report_.registration_status.empty())
+      report_.pose_errors["used_vs_" + reference_name_] =
+          ComputeTrajectoryError(report_.poses_used, reference_poses_);
+  }
+  try {
+    if (!report_.registration_status.empty()) {
+      io::WriteKittiPoses(folder_->ModelPath("poses_registered.txt"), report_.poses_used);
+      report_.files["poses_registered"] = "model/poses_registered.txt";
+    }
+    if (!report_.registration_status.empty() || !reference_poses_.empty()) WritePoseFigure();
+  } catch (const std::runtime_error& err) {
+    report_.write_errors.push_back(err.what());
+  }
   report_.peak_rss_mb = PeakRssMb();
   if (session_.scan_store_on_disk) {
     std::error_code ec;
@@ -294,5 +344,67 @@ void Session::Finish(const std::string& status, double path_length_m) {
 }
 
 void Session::WriteReport() const { folder_->WriteReport(report_); }
+
+std::string Session::PoseLines() const {
+  std::string out;
+  char line[240];
+  for (const auto& [name, e] : report_.pose_errors) {
+    std::snprintf(line, sizeof(line),
+                  "\n  pose error, %s: RMSE %.3f m, %.2f deg (heading %.2f); max %.3f m, %.2f deg",
+                  name.c_str(), e.rmse_m, e.rmse_rot_deg, e.rmse_yaw_deg, e.max_m, e.max_rot_deg);
+    out += line;
+  }
+  std::string counts;
+  for (const auto& [status_name, n] : report_.registration_status)
+    counts += (counts.empty() ? "" : ", ") + status_name + " " + std::to_string(n);
+  if (counts.empty()) return out;
+  std::vector<double> seed, used;
+  for (const auto& [a, b] : report_.registration_distances_m) {
+    seed.push_back(a);
+    used.push_back(b);
+  }
+  std::snprintf(line, sizeof(line),
+                "; median distance of a scan to the map %.3f m at its reported pose, %.3f m at "
+                "the pose used (figures/poses.svg)",
+                io::Quantile(seed, 0.5), io::Quantile(used, 0.5));
+  return out + "\n  registration: " + counts + line;
+}
+
+void Session::SetReferencePoses(const std::string& name, std::vector<Eigen::Isometry3d> poses) {
+  reference_name_ = name;
+  reference_poses_ = std::move(poses);
+}
+
+void Session::WritePoseFigure() {
+  auto panel = [&](const std::string& title, const std::vector<Eigen::Isometry3d>& poses) {
+    io::PointMapPanel p;
+    p.title = title;
+    for (std::size_t i = 0; i < poses.size() && i < band_points_sensor_.size(); ++i) {
+      const Eigen::Isometry3f T = poses[i].cast<float>();
+      for (const Eigen::Vector3f& q : band_points_sensor_[i])
+        p.points_world.push_back((T * q).head<2>().cast<double>());
+      p.scan_positions.push_back(poses[i].translation().head<2>());
+    }
+    return p;
+  };
+  std::vector<io::PointMapPanel> panels;
+  auto error_text = [&](const std::string& key) {
+    const auto it = report_.pose_errors.find(key);
+    if (it == report_.pose_errors.end()) return std::string();
+    char buf[120];
+    std::snprintf(buf, sizeof(buf), " (error RMSE %.3f m, %.2f deg)", it->second.rmse_m,
+                  it->second.rmse_yaw_deg);
+    return std::string(buf);
+  };
+  panels.push_back(panel("reported poses" + error_text("reported_vs_" + reference_name_),
+                         report_.poses_reported));
+  if (!report_.registration_status.empty())
+    panels.push_back(panel("registered poses" + error_text("used_vs_" + reference_name_),
+                           report_.poses_used));
+  if (!reference_poses_.empty()) panels.push_back(panel(reference_name_ + " poses", reference_poses_));
+  io::WritePointMapsSvg(folder_->FigurePath("poses.svg"),
+                        session_.name + ": the scans at scanner height, placed by each set of poses",
+                        panels);
+}
 
 }  // namespace roomex::app

@@ -50,8 +50,15 @@ class Session {
   // Ends the session with `status` ("done", "max_scans", ...): fills the report and
   // writes the exports. Then add what only the caller knows and call WriteReport().
   void Finish(const std::string& status, double path_length_m);
+  // The poses each accepted scan should have had (the truth in simulation, a recording's
+  // reference), in the order of the scans: Finish reports the error of the reported and
+  // of the used poses against them ("<name>"), and draws them in figures/poses.svg.
+  void SetReferencePoses(const std::string& name, std::vector<Eigen::Isometry3d> poses);
   void WriteReport() const;
 
+  // After Finish: the pose errors and how registration went, each line starting "\n  "
+  // ("" when the poses were neither registered nor measured).
+  std::string PoseLines() const;
   // One progress line for the last settled decision.
   std::string ProgressLine(const Decision& d, int max_scans, double move_m,
                            int unreachable_now) const;
@@ -71,6 +78,15 @@ class Session {
   std::unique_ptr<Explorer> explorer_;
   io::RunReport report_;
   std::vector<Vec2> scan_positions_;
+  // A few points at scanner height of each accepted scan, in its sensor frame, for
+  // figures/poses.svg: up to a quota per scan, halved (and the points kept thinned) each
+  // time the total passes kPoseFigurePoints.
+  std::vector<std::vector<Eigen::Vector3f>> band_points_sensor_;
+  static constexpr std::size_t kPoseFigurePoints = 100000;
+  std::size_t pose_figure_quota_ = 400, pose_figure_total_ = 0;
+  std::string reference_name_;
+  std::vector<Eigen::Isometry3d> reference_poses_;
+  void WritePoseFigure();
 };
 
 // The process's peak resident set in MiB (VmHWM) since the last reset, and the reset.

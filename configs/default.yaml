@@ -14,6 +14,17 @@
 #   elevation_min_deg, elevation_max_deg, elevation_step_deg
 sensor: scanner360
 
+# register: each scan's pose refined against a local map of the scans before it (PCL
+# GICP, NDT or point-to-plane ICP), seeded by the reported pose and the last correction;
+# a fit with too little overlap, a poor residual or a jump larger than the odometry can
+# explain keeps the reported pose. Off by default (explore --drift turns it on).
+#   enabled (true | false), method (gicp | ndt | point_to_plane), odometry (true | false),
+#   voxel_m, map_radius_m, map_max_points, max_correspondence_m,
+#   fine_correspondence_m, coarse_factor,
+#   max_iterations, ndt_resolution_m, inlier_m, min_overlap, max_rmse_m, max_jump_m,
+#   max_jump_per_m, max_jump_rad, max_jump_rad_per_m, yaw_seeds
+# register:
+
 # slice: height bands cut out of each 3D scan and turned into range profiles.
 #   num_directions, half_band_m, room_band_min_m, room_band_max_m,
 #   obstacle_min_m, obstacle_max_m, max_range_m

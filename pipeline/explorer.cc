@@ -73,6 +73,7 @@ Explorer::Explorer(const PipelineOptions& options, const std::string& scan_store
 
 Explorer::Explorer(const PipelineOptions& options, ScanStore scans)
     : options_(options),
+      registration_(options.registration),
       slice_(options.slice),
       vectorize_(options.vectorize),
       nbv2d_(options.nbv2d, options.sensor.max_range_m),
@@ -144,11 +145,12 @@ std::map<std::string, std::size_t> Explorer::MemoryBytes() const {
           {"grid", s_.grid.MemoryBytes()},
           {"exploration_polygon", static_cast<std::size_t>(std::max(0LL, s_.polygon_heap_bytes))},
           {"scan_store", s_.store.MemoryBytes()},
-          {"walls_and_rooms", rooms}};
+          {"walls_and_rooms", rooms},
+          {"registration_map", registration_.MemoryBytes()}};
 }
 
-// The per-scan recipe: slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense
-// -> decide.
+// The per-scan recipe: register -> slice -> vectorize -> polygon -> grid -> rooms -> voxel
+// -> dense -> decide.
 Decision Explorer::ProcessScan(const Scan& input) {
   StageTimes times;
   StageTimer timer(&times);
@@ -159,10 +161,16 @@ Decision Explorer::ProcessScan(const Scan& input) {
     return d;
   }
   int dropped_far = 0;
-  const Scan scan = WithinRange(input, options_.sensor.max_range_m, &dropped_far);
+  Scan scan = WithinRange(input, options_.sensor.max_range_m, &dropped_far);
   if (dropped_far > 0)
     note += ScanNote(scan.id, "dropped " + std::to_string(dropped_far) +
                                   " returns beyond the sensor's range; ");
+  const RegisterResult registration = registration_.Run(scan);
+  scan.T_world_sensor = registration.T_world_sensor;
+  if (!registration.note.empty())
+    note += ScanNote(scan.id, std::string("registration ") + ToString(registration.status) +
+                                  ", the reported pose kept: " + registration.note + "; ");
+  timer.Lap("register");
   s_.store.Add(scan);
   // The stall guard counts scans taken on 2D goals in a row (a 3D view or a refused
   // scan breaks the run).
@@ -184,7 +192,9 @@ Decision Explorer::ProcessScan(const Scan& input) {
                                   " non-finite points; ");
   if (slice.status != StageStatus::kOk || slice.scanner_band.ValidCount() < 3) {
     note += ScanNote(scan.id, "no returns at scanner height, map unchanged");
-    return Decide(scan.id, std::move(times), note);
+    Decision d = Decide(scan.id, std::move(times), note);
+    d.registration = registration;
+    return d;
   }
 
   const Segments segments = vectorize_.Run(slice.scanner_band);
@@ -214,6 +224,7 @@ Decision Explorer::ProcessScan(const Scan& input) {
   Decision d = Decide(scan.id, std::move(times), note, /*after_scan=*/true);
   d.new_rooms.insert(d.new_rooms.begin(), found.begin(), found.end());
   d.far_points_dropped = dropped_far;
+  d.registration = registration;
   return d;
 }
 

@@ -1,6 +1,6 @@
 // The executive: one scan in, one decision out. The per-scan recipe reads top to
 // bottom in Explorer::ProcessScan:
-//   slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense -> decide
+//   register -> slice -> vectorize -> polygon -> grid -> rooms -> voxel -> dense -> decide
 // The mode (2d / rooms / global3d) is a policy object (pipeline/modes.h) that owns the
 // rooms, voxel and 3D decision steps; the state they share is pipeline/explorer_state.h.
 #pragma once
@@ -40,6 +40,9 @@ struct Decision {
   std::string note;                   // why (e.g. a rejected polygon)
   bool scan_refused = false;          // the scan did not enter the map (see CheckScan)
   int far_points_dropped = 0;         // returns beyond the sensor's range, dropped
+  // The pose the scan entered the map with (registration.T_world_sensor) and how it was
+  // found (status kDisabled: the reported pose as it came).
+  RegisterResult registration;
   StageTimes times_ms;
 };
 const char* ToString(Decision::Kind k);
@@ -99,7 +102,8 @@ class Explorer {
   // Largest voxel-model memory held at any time.
   std::size_t peak_voxel_bytes() const { return s_.peak_voxel_bytes; }
   // Memory by part now, in bytes: dense_model (its tiles in memory), voxel_model,
-  // grid, exploration_polygon (the heap its updates kept), scan_store, walls_and_rooms;
+  // grid, exploration_polygon (the heap its updates kept), scan_store, walls_and_rooms,
+  // registration_map;
   // and each part's largest after any scan.
   std::map<std::string, std::size_t> MemoryBytes() const;
   const std::map<std::string, std::size_t>& peak_memory_bytes() const {
@@ -122,6 +126,7 @@ class Explorer {
   int CountChoice(const Vec2& goal_world);
 
   PipelineOptions options_;
+  Registration registration_;
   Slice slice_;
   Vectorize vectorize_;
   Nbv2d nbv2d_;

@@ -44,6 +44,7 @@ int ExploreOptions::ScanLimit(double explored_area_m2) const {
 
 void PipelineOptions::Validate() const {
   sensor.Validate();
+  registration.Validate();
   slice.Validate();
   vectorize.Validate();
   polygon.Validate();

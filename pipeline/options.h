@@ -13,6 +13,7 @@
 #include "stages/plan.h"
 #include "stages/polygon.h"
 #include "stages/reach.h"
+#include "stages/register.h"
 #include "stages/room_entry.h"
 #include "stages/rooms.h"
 #include "stages/sensor.h"
@@ -74,6 +75,7 @@ struct ExploreOptions {
 // One member per config section; the section's key is the member's name.
 struct PipelineOptions {
   SensorOptions sensor;
+  RegisterOptions registration;  // config section "register"
   SliceOptions slice;
   VectorizeOptions vectorize;
   PolygonOptions polygon;
@@ -92,6 +94,7 @@ struct PipelineOptions {
   template <typename Visitor>
   void VisitSections(Visitor&& v) {
     v("sensor", sensor);
+    v("register", registration);
     v("slice", slice);
     v("vectorize", vectorize);
     v("polygon", polygon);

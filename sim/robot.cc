@@ -39,6 +39,14 @@ Robot::Robot(const World& world, const RobotOptions& options)
       grid_(RasterizeBand(world.mesh, options.clearance_m, options.height_m,
                           CollisionGridOptions(options))),
       pose_(world.start) {
+  // Space the world's map does not know to be free is an obstacle to the robot (it is
+  // inflated by the radius like one): it neither drives there nor counts it as reachable.
+  if (!world.keep_out.empty()) {
+    for (int iy = 0; iy < grid_.height(); ++iy)
+      for (int ix = 0; ix < grid_.width(); ++ix)
+        if (world.keep_out.Blocked(grid_.ToWorld({ix, iy})))
+          grid_.SetFlag({ix, iy}, OccupancyGrid::kOccupied);
+  }
   grid_.UpdateTraversable(/*require_explored=*/false);
   trajectory_.push_back(pose_.xy());
 }

@@ -1,5 +1,6 @@
 // A simulated robot: drives to a goal along a collision-free path in the true world
-// (obstacles between the floor and its height, inflated by its radius).
+// (obstacles between the floor and its height, and the world's keep-out area, inflated by
+// its radius).
 #pragma once
 
 #include <vector>

@@ -78,8 +78,16 @@ void CheckWorldBudget(const std::string& path, const World& world) {
   }
 }
 
+bool KeepOutMap::Blocked(const Vec2& p_world) const {
+  if (blocked.empty()) return false;
+  const Vec2 q = (p_world - origin_world) / resolution_m;
+  if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.x() < width && q.y() < height)) return true;
+  const auto ix = static_cast<std::size_t>(q.x()), iy = static_cast<std::size_t>(q.y());
+  return blocked[iy * static_cast<std::size_t>(width) + ix] != 0;
+}
+
 World World::LoadAny(const std::string& path, const FloorPlanOptions& png,
-                     const MeshOptions& mesh) {
+                     const MeshOptions& mesh, const OctoMapWorldOptions& octomap) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
@@ -90,8 +98,9 @@ World World::LoadAny(const std::string& path, const FloorPlanOptions& png,
   if (ext == ".yaml" || ext == ".yml") return checked(LoadYamlWorld(path));
   if (ext == ".png") return checked(LoadFloorPlanPng(path, png));
   if (ext == ".stl" || ext == ".obj") return checked(LoadMesh(path, mesh));
+  if (ext == ".bt" || ext == ".ot") return checked(LoadOctoMapWorld(path, octomap));
   throw std::runtime_error(path + ": unknown world format '" + ext +
-                           "' (expected .yaml, .yml, .png, .stl or .obj)");
+                           "' (expected .yaml, .yml, .png, .stl, .obj, .bt or .ot)");
 }
 
 }  // namespace roomex::sim

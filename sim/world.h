@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,36 @@ struct FloorPlanOptions {
   double furniture_height_m = 0.75;    // furniture is extruded to this
   bool floor_and_ceiling = true;  // add floor and ceiling planes
 };
+// An OctoMap (.bt/.ot) as a world. The heights are above the floor the loader finds; the
+// body band and radius should match the sim::RobotOptions the world is driven with.
+struct OctoMapWorldOptions {
+  double robot_radius_m = 0.3;   // the start needs more clearance than this
+  double body_min_m = 0.05;      // body band, bottom (RobotOptions::clearance_m)
+  double body_max_m = 1.5;       // body band, top (RobotOptions::height_m)
+  // A column of the map is drivable when at least this share of its body band is known
+  // free (and none of it occupied); real maps have scattered unknown voxels even where
+  // the sensor passed, so 1.0 (every voxel known) cuts a scanned corridor into pieces.
+  double min_known_free_fraction = 0.5;
+  double scanner_min_m = 0.6;    // the start's column is known free over
+  double scanner_max_m = 1.2;    //   [scanner_min_m, scanner_max_m]
+  double wall_height_percentile = 0.99;  // of the occupied volume above the floor
+  // Merge runs of equal leaves into one box (fewer triangles, no hidden inner faces).
+  bool merge_runs = true;
+  void Validate() const;  // throws std::invalid_argument naming the field
+};
+// Where the robot may not drive although the mesh has nothing there (space the world's
+// map does not know to be free): a 2D raster in the world frame. Empty: no such area.
+struct KeepOutMap {
+  Vec2 origin_world = Vec2::Zero();  // lower-left corner of cell (0, 0)
+  double resolution_m = 0.0;         // cell edge
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> blocked;  // row-major (iy * width + ix); 1: keep out
+  bool empty() const { return blocked.empty(); }
+  // True in a blocked cell and, for a non-empty map, everywhere outside the raster (the
+  // map knows nothing there); false everywhere for an empty map.
+  bool Blocked(const Vec2& p_world) const;
+};
 struct MeshOptions {
   enum class UpAxis { kZ, kY };
   UpAxis up = UpAxis::kZ;         // which mesh axis points up
@@ -47,10 +78,15 @@ struct World {
   Pose2 start;                  // where the robot starts
   double wall_height_m = 2.6;   // walls and ceiling height
   std::vector<TrueRoom> rooms;  // empty unless the world file lists them
-  // Dispatches on the extension (.yaml/.yml, .png, .stl/.obj). Throws
+  // Area the robot must not enter at body height (sim::Robot blocks it); empty unless
+  // the world comes from a map with unknown space (OctoMap).
+  KeepOutMap keep_out;
+  // What the loader found and chose (one or two human-readable lines), or empty.
+  std::string note;
+  // Dispatches on the extension (.yaml/.yml, .png, .stl/.obj, .bt/.ot). Throws
   // std::runtime_error naming `path` (and the line or key) on bad input.
   static World LoadAny(const std::string& path, const FloorPlanOptions& png = {},
-                       const MeshOptions& mesh = {});
+                       const MeshOptions& mesh = {}, const OctoMapWorldOptions& octomap = {});
 };
 
 // The budget every world is held to, checked before anything is sized by it: a world
@@ -67,5 +103,8 @@ void CheckWorldBudget(const std::string& path, const World& world);
 World LoadYamlWorld(const std::string& path);
 World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options);
 World LoadMesh(const std::string& path, const MeshOptions& options);
+// An OctoMap OcTree, binary (.bt) or full (.ot): occupied leaves become boxes, the floor
+// is moved to z = 0, the start is chosen in known free space (see sim/world_octomap.cc).
+World LoadOctoMapWorld(const std::string& path, const OctoMapWorldOptions& options);
 
 }  // namespace roomex::sim

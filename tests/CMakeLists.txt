@@ -4,6 +4,7 @@ roomex_test(roomex_stages_test
           stages/polygon_test.cc stages/grid_plan_test.cc stages/nbv2d_test.cc
           stages/rooms_test.cc stages/voxel_test.cc stages/nbv3d_test.cc
           stages/dense_test.cc stages/room_entry_test.cc stages/grid_rooms_test.cc
+          stages/register_test.cc
   DEPS roomex_stages roomex_octomap)
 # io/: one executable per sub-folder, each linking only its own library.
 roomex_test(roomex_io_formats_test
@@ -27,8 +28,8 @@ roomex_test(roomex_io_drivers_test
   DEPS roomex_io_drivers)
 roomex_test(roomex_sim_test
   SOURCES sim/world_test.cc sim/scanner_test.cc sim/robot_test.cc sim/room_score_test.cc
-          sim/coverage_test.cc sim/world_generator_test.cc
-  DEPS roomex_sim)
+          sim/coverage_test.cc sim/world_generator_test.cc sim/odometry_test.cc sim/world_octomap_test.cc
+  DEPS roomex_sim roomex_octomap)
 roomex_test(roomex_pipeline_test
   SOURCES stages/synthetic.cc pipeline/explorer_test.cc
   DEPS roomex_pipeline)

@@ -118,16 +118,17 @@ const char* ToString(PoseSource s) {
     case PoseSource::kKitti: return "kitti";
     case PoseSource::kTum: return "tum";
     case PoseSource::k3dtk: return "3dtk";
+    case PoseSource::k3dtkOdometry: return "3dtk_odometry";
   }
   return "?";
 }
 
 PoseSource ParsePoseSource(const std::string& text) {
   for (PoseSource s : {PoseSource::kAuto, PoseSource::kViewpoint, PoseSource::kKitti,
-                       PoseSource::kTum, PoseSource::k3dtk})
+                       PoseSource::kTum, PoseSource::k3dtk, PoseSource::k3dtkOdometry})
     if (text == ToString(s)) return s;
   throw std::invalid_argument("pose source '" + text +
-                              "' is not one of auto, viewpoint, kitti, tum, 3dtk");
+                              "' is not one of auto, viewpoint, kitti, tum, 3dtk, 3dtk_odometry");
 }
 
 const char* ToString(ScanFormat f) {
@@ -265,6 +266,14 @@ void SequenceReader::ChoosePoseSource(const std::string& dir, const SequenceOpti
                           : "3dtk: scanNNN.pose of all " + n + " scans (odometry; " + no_frames +
                                 " is missing, so no registered .frames)";
       break;
+    case PoseSource::k3dtkOdometry:
+      if (format_ != ScanFormat::k3dtk)
+        throw std::runtime_error(scan_dir_ + ": 3dtk_odometry poses need scanNNN.3d scans, these "
+                                 "are " + std::string(ToString(format_)));
+      if (!all_pose) throw std::runtime_error(scan_dir_ + ": 3dtk_odometry poses: " + no_pose + " is missing");
+      use_frames_ = false;
+      note_ += "3dtk_odometry: scanNNN.pose of all " + n + " scans (the robot's odometry)";
+      break;
     case PoseSource::kAuto:
       break;
   }
@@ -280,7 +289,7 @@ void SequenceReader::ReadPoses(const SequenceOptions& options) {
     }
     if (all_identity && paths_.size() > 1)
       note_ += "; every VIEWPOINT is the identity, so the scans are taken as registered already";
-  } else if (source_ == PoseSource::k3dtk) {
+  } else if (source_ == PoseSource::k3dtk || source_ == PoseSource::k3dtkOdometry) {
     for (const std::string& p : paths_)
       poses_.push_back(use_frames_ ? Read3dtkFrames(WithExtension(p, ".frames").string())
                                    : Read3dtkPose(WithExtension(p, ".pose").string()));

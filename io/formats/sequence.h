@@ -14,6 +14,8 @@
 //   auto       3dtk for .3d scans that have them; else a pose file when there is one
 //              (it is more precise than a VIEWPOINT, written as floats); else the PCD
 //              VIEWPOINTs. pose_note() says which and why.
+//   3dtk_odometry  scanNNN.pose always (the robot's odometry, to be registered), even when
+//              registered .frames are there.
 // A run folder written by `roomex explore` reads back with the same points and poses.
 #pragma once
 
@@ -28,9 +30,11 @@
 
 namespace roomex::io {
 
-enum class PoseSource { kAuto, kViewpoint, kKitti, kTum, k3dtk };
-const char* ToString(PoseSource source);  // "auto", "viewpoint", "kitti", "tum", "3dtk"
-// Parses a flag value auto|viewpoint|kitti|tum|3dtk; throws std::invalid_argument.
+enum class PoseSource { kAuto, kViewpoint, kKitti, kTum, k3dtk, k3dtkOdometry };
+const char* ToString(PoseSource source);  // "auto", "viewpoint", "kitti", "tum", "3dtk",
+                                          // "3dtk_odometry"
+// Parses a flag value auto|viewpoint|kitti|tum|3dtk|3dtk_odometry; throws
+// std::invalid_argument.
 PoseSource ParsePoseSource(const std::string& text);
 
 enum class ScanFormat { kPcd, kPly, k3dtk };

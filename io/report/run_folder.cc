@@ -208,6 +208,25 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
     }
     j["nbv3d"] = n;
   }
+  if (d.registration.status != RegisterResult::Status::kDisabled) {
+    const RegisterResult& g = d.registration;
+    const Eigen::Vector3d t = g.T_world_sensor.translation();
+    j["registration"] = {
+        {"status", ToString(g.status)},
+        {"overlap", g.overlap},
+        {"rmse_m", g.rmse_m},
+        {"median_distance_seed_m", g.median_distance_seed_m},
+        {"median_distance_m", g.median_distance_m},
+        {"correction_m", g.correction_m},
+        {"correction_deg", g.correction_rad * 180.0 / kPi},
+        {"map_points", g.map_points},
+        {"position_used", {t.x(), t.y(), t.z()}},
+        {"position_seed",
+         {g.T_world_seed.translation().x(), g.T_world_seed.translation().y(),
+          g.T_world_seed.translation().z()}},
+        {"yaw_seed_rad", std::atan2(g.T_world_seed.linear()(1, 0), g.T_world_seed.linear()(0, 0))},
+        {"yaw_used_rad", std::atan2(g.T_world_sensor.linear()(1, 0), g.T_world_sensor.linear()(0, 0))}};
+  }
   j["times_ms"] = d.times_ms;
   if (!d.note.empty()) j["note"] = d.note;
   decisions_ << j.dump() << "\n";
@@ -287,6 +306,37 @@ void RunFolder::WriteReport(const RunReport& r) const {
     refused.push_back({{"scan", rs.id}, {"reason", rs.reason}});
   j["refused_scans"] = refused;
   j["far_points_dropped"] = r.far_points_dropped;
+  if (r.room_score.detected_rooms >= 0)
+    j["room_score"] = {{"precision_room_mean", r.room_score.precision_room_mean},
+                       {"recall_room_mean", r.room_score.recall_room_mean},
+                       {"mean_iou", r.room_score.mean_iou},
+                       {"detected_rooms", r.room_score.detected_rooms},
+                       {"true_rooms", r.room_score.true_rooms}};
+  if (!r.registration_status.empty()) {
+    std::vector<double> seed, used;
+    for (const auto& [a, b] : r.registration_distances_m) {
+      seed.push_back(a);
+      used.push_back(b);
+    }
+    j["registration"] = {{"scans", r.registration_status},
+                         {"median_distance_to_map_m",
+                          {{"at_reported_pose", Quantile(seed, 0.5)},
+                           {"at_pose_used", Quantile(used, 0.5)},
+                           {"scans", seed.size()}}}};
+  }
+  if (!r.pose_errors.empty()) {
+    json errors = json::object();
+    for (const auto& [name, e] : r.pose_errors)
+      errors[name] = {{"poses", e.poses},
+                      {"rmse_m", e.rmse_m},
+                      {"max_m", e.max_m},
+                      {"rmse_yaw_deg", e.rmse_yaw_deg},
+                      {"max_yaw_deg", e.max_yaw_deg},
+                      {"rmse_rot_deg", e.rmse_rot_deg},
+                      {"max_rot_deg", e.max_rot_deg}};
+    j["pose_error"] = errors;
+    j["pose_reference"] = r.pose_reference;
+  }
   j["write_errors"] = r.write_errors;
   j["scans_3d"] = r.scans_3d;
   j["peak_rss_mb"] = r.peak_rss_mb;

@@ -87,6 +87,16 @@ struct RunReport {
     double of_oracle = -1.0;
   };
   std::vector<RoomCoverage> coverage_by_room;
+  // Simulation, when the world names its rooms: the detected rooms against them (room
+  // means, as bench rooms scores them); detected_rooms -1: not scored.
+  struct RoomScore {
+    double precision_room_mean = 0.0;
+    double recall_room_mean = 0.0;
+    double mean_iou = 0.0;
+    int detected_rooms = -1;
+    int true_rooms = 0;
+  };
+  RoomScore room_score;
   std::map<std::string, std::string> files;  // what was exported, name -> relative path
   // Scans that did not enter the map, with the reason (a pose out of bounds, a failure in
   // the pipeline); returns beyond the sensor's range dropped from the scans that did.
@@ -96,6 +106,16 @@ struct RunReport {
   };
   std::vector<RefusedScan> refused_scans;
   long long far_points_dropped = 0;
+  // Poses: as each scan came (reported) and as it entered the map (after registration),
+  // how registration went (scans by status), and the error of the poses against a
+  // reference (the truth in simulation, a recording's reference poses), by name.
+  std::vector<Eigen::Isometry3d> poses_reported, poses_used;
+  std::map<std::string, int> registration_status;
+  // Per scan fitted to a map: the median distance of its points to the map at the seed
+  // and at the pose used (RegisterResult).
+  std::vector<std::pair<double, double>> registration_distances_m;
+  std::map<std::string, TrajectoryError> pose_errors;  // "used_vs_truth", ...
+  std::string pose_reference;  // what the pose errors are measured against
   std::vector<std::string> write_errors;  // files that could not be written (disk full), why
 };
 

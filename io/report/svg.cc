@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
+#include <unordered_set>
 
 #include "io/report/run_folder.h"
 
@@ -180,6 +181,55 @@ void WriteRoomShareSvg(const std::string& path, const std::string& title,
   }
   os << "<text x=\"8\" y=\"20\" font-family=\"sans-serif\" font-size=\"15\">" << title
      << "</text>\n</svg>\n";
+  WriteFileAtomic(path, os.str());
+}
+
+void WritePointMapsSvg(const std::string& path, const std::string& title,
+                       const std::vector<PointMapPanel>& panels) {
+  Eigen::AlignedBox2d box;
+  for (const PointMapPanel& p : panels) {
+    for (const Vec2& v : p.points_world) box.extend(v);
+    for (const Vec2& v : p.scan_positions) box.extend(v);
+  }
+  if (box.isEmpty()) box.extend(Vec2(0, 0));
+  box.extend(box.min() - Vec2(0.5, 0.5));
+  box.extend(box.max() + Vec2(0.5, 1.5));
+  const int n = std::max<int>(1, static_cast<int>(panels.size()));
+  // One scale for all panels: at most 1600 px across them all and 900 px high.
+  const double s = std::min({40.0, 1600.0 / (n * box.sizes().x()), 900.0 / box.sizes().y()});
+  const double panel_w = box.sizes().x() * s, h = box.sizes().y() * s + 30;
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(1);
+  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << n * panel_w << "\" height=\"" << h
+     << "\" viewBox=\"0 0 " << n * panel_w << " " << h << "\">\n";
+  os << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  os << "<text x=\"8\" y=\"20\" font-family=\"sans-serif\" font-size=\"15\">" << title << "</text>\n";
+  for (int i = 0; i < static_cast<int>(panels.size()); ++i) {
+    const PointMapPanel& p = panels[i];
+    const double ox = i * panel_w;
+    auto X = [&](double x) { return ox + (x - box.min().x()) * s; };
+    auto Y = [&](double y) { return 30 + (box.max().y() - y) * s; };
+    os << "<g><rect x=\"" << ox + 1 << "\" y=\"31\" width=\"" << panel_w - 2 << "\" height=\""
+       << h - 32 << "\" fill=\"none\" stroke=\"#999\"/>\n";
+    os << "<text x=\"" << ox + 8 << "\" y=\"48\" font-family=\"sans-serif\" font-size=\"13\">"
+       << p.title << "</text>\n";
+    // One dot per pixel: a figure of a building stays small however many points it has.
+    os << "<path fill=\"#222\" d=\"";
+    std::unordered_set<long long> drawn;
+    for (const Vec2& v : p.points_world) {
+      const long long px = std::lround(X(v.x())), py = std::lround(Y(v.y()));
+      if (!drawn.insert(px * 1000003LL + py).second) continue;
+      os << "M" << px << "," << py << "h1v1h-1z";
+    }
+    os << "\"/>\n";
+    if (!p.scan_positions.empty()) {
+      os << "<polyline fill=\"none\" stroke=\"#d33\" stroke-width=\"1.5\" points=\"";
+      for (const Vec2& v : p.scan_positions) os << X(v.x()) << "," << Y(v.y()) << " ";
+      os << "\"/>\n";
+    }
+    os << "</g>\n";
+  }
+  os << "</svg>\n";
   WriteFileAtomic(path, os.str());
 }
 

@@ -41,4 +41,16 @@ struct ShadedRoom {
 void WriteRoomShareSvg(const std::string& path, const std::string& title,
                        const std::vector<ShadedRoom>& rooms);
 
+// Top views side by side, one panel each (say, the map placed by the odometry's poses and
+// the same scans placed by the registered ones): points at scanner height and the scan
+// positions joined in order, all panels at one scale. Throws std::runtime_error naming
+// the path if it cannot be written.
+struct PointMapPanel {
+  std::string title;
+  std::vector<Vec2> points_world;
+  std::vector<Vec2> scan_positions;
+};
+void WritePointMapsSvg(const std::string& path, const std::string& title,
+                       const std::vector<PointMapPanel>& panels);
+
 }  // namespace roomex::io

@@ -12,6 +12,7 @@
 #include "io/config/config.h"
 #include "io/formats/pcd.h"
 #include "io/formats/ply.h"
+#include "stages/register.h"
 #include "sim/world_generator.h"
 #include "sim/world.h"
 #include "stages/ring.h"
@@ -376,6 +377,65 @@ TEST(ExploreTest, TheDenseModelAssembledFromDiskEqualsTheOneHeldInMemory) {
   EXPECT_EQ(points(disk, "dense.ply"), held);
   EXPECT_EQ(points(disk, "dense.pcd"), held);
   EXPECT_FALSE(fs::exists(fs::path(disk.run_dir) / "dense_tiles"));  // scratch, removed
+}
+
+}  // namespace
+}  // namespace roomex::app
+
+namespace roomex::app {
+namespace {
+
+// Odometry drift (issue 14): the pipeline sees the odometry's poses. Registered, the
+// poses it uses are much nearer the truth than the odometry's, and the exploration still
+// ends done with its rooms found; unregistered, the poses are the odometry's own.
+TEST(ExploreDriftTest, RegistrationKeepsTheDriftingPosesNearTheTruth) {
+  sim::GeneratorOptions g;
+  g.rooms = 4;
+  g.seed = 3;
+  const std::string world = (fs::path(::testing::TempDir()) / "drift_world_4.yaml").string();
+  std::ofstream(world) << sim::GenerateOfficeFloor(g).yaml;
+  auto run = [&](const std::string& name, double drift, bool registration) {
+    ExploreArgs a = Args("two_rooms.yaml", name);
+    a.world_path = world;
+    a.figure_per_scan = false;
+    a.score_coverage = false;
+    a.drift = drift;
+    a.register_scans = registration;
+    std::ostringstream progress;
+    return RunSimulatedExploration(a, progress);
+  };
+  const ExploreOutcome exact = run("drift_none", 0.0, false);
+  const ExploreOutcome registered = run("drift_registered", 1.0, true);
+  const ExploreOutcome drifting = run("drift_unregistered", 1.0, false);
+
+  EXPECT_TRUE(exact.report.pose_errors.empty());  // nothing to measure: the true poses
+  ASSERT_EQ(registered.report.status, "done");
+  const TrajectoryError& odometry = registered.report.pose_errors.at("reported_vs_truth");
+  const TrajectoryError& used = registered.report.pose_errors.at("used_vs_truth");
+  EXPECT_GT(odometry.rmse_m, 0.2);
+  EXPECT_LT(used.rmse_m, 0.7 * odometry.rmse_m);
+  EXPECT_LT(used.rmse_yaw_deg, 0.7 * odometry.rmse_yaw_deg);
+  EXPECT_GT(registered.report.registration_status.at("registered"),
+            registered.report.scans * 3 / 4);
+  EXPECT_NEAR(registered.report.explored_area_m2, exact.report.explored_area_m2,
+              0.05 * exact.report.explored_area_m2);
+  ASSERT_GE(exact.report.room_score.detected_rooms, 1);
+  EXPECT_NEAR(registered.report.room_score.recall_room_mean,
+              exact.report.room_score.recall_room_mean, 0.1);
+
+  // Without registration the same drift reaches the map unchanged.
+  EXPECT_TRUE(drifting.report.registration_status.empty());
+  ASSERT_TRUE(drifting.report.pose_errors.count("reported_vs_truth"));
+  EXPECT_EQ(drifting.report.pose_errors.count("used_vs_truth"), 0u);
+  EXPECT_GT(drifting.report.pose_errors.at("reported_vs_truth").rmse_m, 0.2);
+
+  const fs::path dir = registered.run_dir;
+  EXPECT_TRUE(fs::exists(dir / "figures" / "poses.svg"));
+  EXPECT_EQ(CountLines(dir / "model" / "poses_registered.txt"), registered.report.scans);
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "report.json"));
+  EXPECT_EQ(report["pose_reference"], "truth");
+  EXPECT_TRUE(report["pose_error"]["used_vs_truth"].contains("rmse_yaw_deg"));
+  EXPECT_TRUE(report["room_score"].contains("recall_room_mean"));
 }
 
 }  // namespace

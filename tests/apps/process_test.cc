@@ -537,3 +537,73 @@ TEST(ProcessTest, FloorIsTheLowestDenseLayerBelowTheSensor) {
 
 }  // namespace
 }  // namespace roomex::app
+
+namespace roomex::app {
+namespace {
+
+// A recording without poses (every VIEWPOINT the identity, like PCL's room scans):
+// --register finds the second scan's pose relative to the first by a heading search, and
+// the report measures it against the truth given as reference poses.
+TEST(ProcessRegisterTest, ScansWithoutPosesAreRegisteredToWithinCentimetres) {
+  const Recording& rec = TwoRoomScans();
+  const fs::path dir = Fresh("identity_poses");
+  std::vector<Eigen::Isometry3d> truth;  // relative to the first scan, as the map will be
+  for (int i = 0; i < 2; ++i) {
+    const Scan& s = rec.scans[i];
+    io::WritePcd((dir / ("s" + std::to_string(i) + ".pcd")).string(), *s.points_sensor,
+                 Eigen::Isometry3d::Identity(), io::PcdDataFormat::kBinary);
+    truth.push_back(rec.scans[0].T_world_sensor.inverse() * s.T_world_sensor);
+  }
+  const fs::path truth_file = dir / "truth.kitti";
+  io::WriteKittiPoses(truth_file.string(), truth);
+  ProcessArgs a = ProcessOf(dir, Fresh("identity_poses_out"));
+  a.pose_source = io::PoseSource::kViewpoint;
+  a.floor_auto = true;
+  a.register_scans = true;
+  a.reference_poses = io::PoseSource::kKitti;
+  a.reference_pose_file = truth_file.string();
+  std::ostringstream out, err;
+  const ProcessOutcome o = ProcessSequence(a, out, err);
+  EXPECT_NE(o.register_note.find("no odometry"), std::string::npos) << o.register_note;
+  ASSERT_EQ(o.report.registration_status.count("registered"), 1u);
+  const TrajectoryError& used = o.report.pose_errors.at("used_vs_kitti");
+  const TrajectoryError& reported = o.report.pose_errors.at("reported_vs_kitti");
+  EXPECT_GT(reported.max_m, 0.5);      // the identity is far from the truth
+  EXPECT_GT(reported.max_rot_deg, 40.0);
+  EXPECT_LT(used.max_m, 0.03);
+  EXPECT_LT(used.max_rot_deg, 0.5);
+  // The median distance of the scan to the map falls with the fit.
+  ASSERT_EQ(o.report.registration_distances_m.size(), 1u);
+  EXPECT_LT(o.report.registration_distances_m[0].second,
+            0.25 * o.report.registration_distances_m[0].first);
+  const fs::path run = a.out_dir;
+  EXPECT_TRUE(fs::exists(run / "figures" / "poses.svg"));
+  EXPECT_EQ(io::ReadKittiPoses((run / "model" / "poses_registered.txt").string()).size(), 2u);
+  const json report = ReadJson(run / "report.json");
+  EXPECT_TRUE(report["pose_error"].contains("used_vs_kitti"));
+  EXPECT_EQ(report["registration"]["scans"]["registered"], 1);
+}
+
+TEST(ProcessRegisterTest, TheReferencePosesMustCoverTheSequence) {
+  const Recording& rec = TwoRoomScans();
+  const fs::path dir = Fresh("short_reference");
+  for (int i = 0; i < 2; ++i)
+    io::WritePcd((dir / ("s" + std::to_string(i) + ".pcd")).string(), *rec.scans[i].points_sensor,
+                 rec.scans[i].T_world_sensor, io::PcdDataFormat::kBinary);
+  const fs::path truth_file = dir / "truth.kitti";
+  io::WriteKittiPoses(truth_file.string(), {rec.scans[0].T_world_sensor});
+  ProcessArgs a = ProcessOf(dir, Fresh("short_reference_out"));
+  a.pose_source = io::PoseSource::kViewpoint;
+  a.reference_poses = io::PoseSource::kKitti;
+  a.reference_pose_file = truth_file.string();
+  std::ostringstream out, err;
+  try {
+    ProcessSequence(a, out, err);
+    FAIL() << "a reference of 1 pose for 2 scans was taken";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("truth.kitti"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace roomex::app

@@ -3,6 +3,8 @@
 #include "sim/world.h"
 
 #include <gtest/gtest.h>
+
+#include "tests/sim/test_files.h"
 #include <sys/resource.h>
 
 #include "tests/sim/png_encoder.h"
@@ -22,6 +24,8 @@
 
 namespace roomex::sim {
 namespace {
+using roomex::test::ErrorOf;
+using roomex::test::WriteBytes;
 using test::EncodePng;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -36,26 +40,8 @@ std::string TempPath(const std::string& file) {
   return dir + "roomex_world_test_" + file;
 }
 
-void WriteFile(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  ASSERT_TRUE(out.good()) << path;
-}
 
-// The message of the std::runtime_error thrown by `f`, or "" if it does not throw.
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
 
-#define EXPECT_CONTAINS(haystack, needle)                                         \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos)                \
-      << "'" << (haystack) << "' does not contain '" << (needle) << "'"
 
 // Distance along a ray (unit `dir`) to the nearest triangle (Moller-Trumbore), or inf.
 double CastM(const TriangleMesh& mesh, const Eigen::Vector3d& origin,
@@ -199,7 +185,7 @@ TEST(WorldTest, DoorCutsAGapThroughTheWall) {
 
 TEST(WorldTest, DoorWithAHeightKeepsALintel) {
   const std::string path = TempPath("lintel.yaml");
-  WriteFile(path,
+  WriteBytes(path,
             "start: [1, 1, 0]\nfloor: false\nceiling: false\n"
             "walls: [{points: [[0, 0], [4, 0]]}]\n"
             "doors: [{center: [2, 0], width_m: 1.0, height_m: 2.0}]\n");
@@ -215,7 +201,7 @@ TEST(WorldTest, DoorWithAHeightKeepsALintel) {
 
 TEST(WorldTest, FurnitureTypesHaveTheirShapes) {
   const std::string path = TempPath("furniture.yaml");
-  WriteFile(path,
+  WriteBytes(path,
             "start: [1, 1, 0]\nfloor: false\nceiling: false\n"
             "walls: [{points: [[0, 0], [10, 0]]}]\n"
             "furniture:\n"
@@ -496,13 +482,13 @@ TEST(WorldTest, SmallWorldsListTheirRooms) {
   EXPECT_FALSE(InRing(two.rooms[1].polygon, two.start.xy()));
   // A world without `rooms` has none.
   const std::string path = TempPath("no_rooms.yaml");
-  WriteFile(path, "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n");
+  WriteBytes(path, "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n");
   EXPECT_TRUE(LoadYamlWorld(path).rooms.empty());
 }
 
 TEST(WorldTest, RoomPolygonsAreStoredCounterClockwise) {
   const std::string path = TempPath("rooms_orientation.yaml");
-  WriteFile(path,
+  WriteBytes(path,
             "start: [1, 1, 0]\nwalls: [{points: [[0, 0], [4, 0]]}]\n"
             "rooms:\n"
             "  - {name: cw, polygon: [[0, 0], [0, 4], [3, 4], [3, 2], [2, 2], [2, 0]]}\n"
@@ -537,7 +523,7 @@ TEST(WorldTest, RoomPolygonsAreStoredCounterClockwise) {
 void ExpectYamlError(const std::string& name, const std::string& yaml,
                      const std::string& needle1, const std::string& needle2) {
   const std::string path = TempPath(name);
-  WriteFile(path, yaml);
+  WriteBytes(path, yaml);
   const std::string error = ErrorOf([&] { LoadYamlWorld(path); });
   ASSERT_FALSE(error.empty()) << name << " loaded";
   EXPECT_CONTAINS(error, path);
@@ -629,7 +615,7 @@ TEST(WorldTest, BadRoomsAreErrorsNamingTheKeyPath) {
 
 TEST(WorldTest, LoadAnyRejectsAnUnknownFormat) {
   const std::string path = TempPath("world.xyz");
-  WriteFile(path, "1 2 3\n");
+  WriteBytes(path, "1 2 3\n");
   const std::string error = ErrorOf([&] { World::LoadAny(path); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, ".xyz");
@@ -649,7 +635,7 @@ std::string WriteRoomPng(const std::string& name, bool blob) {
     }
   }
   const std::string path = TempPath(name);
-  WriteFile(path, EncodePng(w, h, px));
+  WriteBytes(path, EncodePng(w, h, px));
   return path;
 }
 
@@ -690,7 +676,7 @@ TEST(WorldTest, PngSmallBlobsBecomeFurniture) {
 
 TEST(WorldTest, UnreadablePngIsAnErrorNamingTheFile) {
   const std::string path = TempPath("garbage.png");
-  WriteFile(path, "this is not an image");
+  WriteBytes(path, "this is not an image");
   EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(path); }), path);
   const std::string missing = TempPath("missing.png");
   EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(missing); }), missing);
@@ -706,7 +692,7 @@ TriangleMesh TestBox() {  // x 1-3, y 2-6, z 4-10
 
 TEST(WorldTest, BinaryStlLoadsAndIsShiftedToTheFloor) {
   const std::string path = TempPath("box.stl");
-  WriteFile(path, EncodeBinaryStl(TestBox(), "binary"));
+  WriteBytes(path, EncodeBinaryStl(TestBox(), "binary"));
   const World world = World::LoadAny(path);
   EXPECT_EQ(world.name, "roomex_world_test_box");
   EXPECT_EQ(world.mesh.triangles.size(), 12u);
@@ -718,7 +704,7 @@ TEST(WorldTest, BinaryStlLoadsAndIsShiftedToTheFloor) {
 
 TEST(WorldTest, BinaryStlWhoseHeaderSaysSolidIsStillBinary) {
   const std::string path = TempPath("solid_binary.stl");
-  WriteFile(path, EncodeBinaryStl(TestBox(), "solid exported by a CAD tool"));
+  WriteBytes(path, EncodeBinaryStl(TestBox(), "solid exported by a CAD tool"));
   const World world = LoadMesh(path, MeshOptions{});
   EXPECT_EQ(world.mesh.triangles.size(), 12u);
   ExpectBox(world.mesh.Bounds(), {1.0, 2.0, 0.0}, {3.0, 6.0, 6.0});
@@ -726,7 +712,7 @@ TEST(WorldTest, BinaryStlWhoseHeaderSaysSolidIsStillBinary) {
 
 TEST(WorldTest, AsciiStlLoads) {
   const std::string path = TempPath("ascii.stl");
-  WriteFile(path, EncodeAsciiStl(TestBox()));
+  WriteBytes(path, EncodeAsciiStl(TestBox()));
   const World world = LoadMesh(path, MeshOptions{});
   EXPECT_EQ(world.mesh.triangles.size(), 12u);
   ExpectBox(world.mesh.Bounds(), {1.0, 2.0, 0.0}, {3.0, 6.0, 6.0});
@@ -736,23 +722,23 @@ TEST(WorldTest, TruncatedOrBrokenStlIsAnErrorNamingTheFile) {
   const std::string path = TempPath("truncated.stl");
   std::string bytes = EncodeBinaryStl(TestBox(), "binary");
   bytes.resize(bytes.size() - 10);
-  WriteFile(path, bytes);
+  WriteBytes(path, bytes);
   std::string error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, "triangle 11");
 
   const std::string tiny = TempPath("tiny.stl");
-  WriteFile(tiny, "abc");
+  WriteBytes(tiny, "abc");
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(tiny, MeshOptions{}); }), tiny);
 
   const std::string ascii = TempPath("cut_ascii.stl");
   std::string text = EncodeAsciiStl(TestBox());
   text.resize(text.size() / 2);
-  WriteFile(ascii, text);
+  WriteBytes(ascii, text);
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(ascii, MeshOptions{}); }), ascii);
 
   const std::string nan = TempPath("nan.stl");
-  WriteFile(nan, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\n"
+  WriteBytes(nan, "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\n"
                  "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n");
   error = ErrorOf([&] { LoadMesh(nan, MeshOptions{}); });
   EXPECT_CONTAINS(error, nan);
@@ -774,7 +760,7 @@ const char* kCubeObj =
 
 TEST(WorldTest, ObjLoadsWithFanTriangulationAndNegativeIndices) {
   const std::string path = TempPath("cube.obj");
-  WriteFile(path, kCubeObj);
+  WriteBytes(path, kCubeObj);
   const World world = World::LoadAny(path);
   EXPECT_EQ(world.mesh.triangles.size(), 12u);
   ExpectBox(world.mesh.Bounds(), {0.0, 0.0, 0.0}, {1.0, 3.0, 1.0});
@@ -783,7 +769,7 @@ TEST(WorldTest, ObjLoadsWithFanTriangulationAndNegativeIndices) {
 
 TEST(WorldTest, YUpMeshesBecomeZUpAndAreScaled) {
   const std::string path = TempPath("cube_y_up.obj");
-  WriteFile(path, kCubeObj);
+  WriteBytes(path, kCubeObj);
   MeshOptions options;
   options.up = MeshOptions::UpAxis::kY;
   options.scale = 2.0;
@@ -797,16 +783,16 @@ TEST(WorldTest, YUpMeshesBecomeZUpAndAreScaled) {
 
 TEST(WorldTest, BadObjIsAnErrorNamingTheFileAndTheLine) {
   const std::string path = TempPath("bad.obj");
-  WriteFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n");
+  WriteBytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n");
   std::string error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, "line 5");
-  WriteFile(path, "v 0 0 0\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n");
+  WriteBytes(path, "v 0 0 0\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n");
   error = ErrorOf([&] { LoadMesh(path, MeshOptions{}); });
   EXPECT_CONTAINS(error, "line 2");
-  WriteFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n");
+  WriteBytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n");
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "out of range");
-  WriteFile(path, "v 0 0 0\nv 1 0 0\n");
+  WriteBytes(path, "v 0 0 0\nv 1 0 0\n");
   EXPECT_CONTAINS(ErrorOf([&] { LoadMesh(path, MeshOptions{}); }), "no triangles");
 }
 
@@ -826,7 +812,7 @@ TEST(WorldBudgetTest, FarCoordinatesHugeThicknessAndHugeFurnitureAreRefused) {
   };
   for (const auto& [name, yaml] : cases) {
     const std::string path = TempPath("budget_" + name + ".yaml");
-    WriteFile(path, yaml);
+    WriteBytes(path, yaml);
     const std::string error = ErrorOf([&] { World::LoadAny(path); });
     EXPECT_CONTAINS(error, path);
     EXPECT_TRUE(error.find("beyond the world extent") != std::string::npos ||
@@ -844,7 +830,7 @@ TEST(WorldBudgetTest, AMeshWithOneFarVertexIsRefused) {
   mesh.vertices.push_back({1e6, 0, 0});
   mesh.triangles.push_back({0, 1, static_cast<std::uint32_t>(mesh.vertices.size() - 1)});
   const std::string path = TempPath("budget_far_vertex.stl");
-  WriteFile(path, EncodeBinaryStl(mesh, "far vertex"));
+  WriteBytes(path, EncodeBinaryStl(mesh, "far vertex"));
   EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(path); }), "beyond the world extent");
 }
 
@@ -861,7 +847,7 @@ std::string PngHeaderOnly(std::uint32_t w, std::uint32_t h) {
 
 TEST(WorldBudgetTest, AHugeDeclaredFloorPlanIsRefusedBeforeDecoding) {
   const std::string path = TempPath("budget_32000.png");
-  WriteFile(path, PngHeaderOnly(32000, 32000));
+  WriteBytes(path, PngHeaderOnly(32000, 32000));
   const std::string error = ErrorOf([&] { World::LoadAny(path); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, "32000 x 32000 pixels");
@@ -872,10 +858,10 @@ TEST(WorldBudgetTest, AHugeDeclaredFloorPlanIsRefusedBeforeDecoding) {
 
 TEST(WorldBudgetTest, ABmpNamedPngAndATinyPlanAreRefused) {
   const std::string bmp = TempPath("budget_bmp.png");
-  WriteFile(bmp, std::string("BM") + std::string(60, '\0'));
+  WriteBytes(bmp, std::string("BM") + std::string(60, '\0'));
   EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(bmp); }), "not a PNG file");
   const std::string tiny = TempPath("budget_1x1.png");
-  WriteFile(tiny, EncodePng(1, 1, {255}));
+  WriteBytes(tiny, EncodePng(1, 1, {255}));
   EXPECT_CONTAINS(ErrorOf([&] { World::LoadAny(tiny); }), "nothing to explore");
 }
 
@@ -885,7 +871,7 @@ TEST(WorldBudgetTest, ACheckerboardFloorPlanStopsAtTheTriangleBudget) {
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) px[static_cast<std::size_t>(y) * n + x] = ((x + y) % 2) ? 255 : 0;
   const std::string path = TempPath("budget_checkerboard.png");
-  WriteFile(path, EncodePng(n, n, px));
+  WriteBytes(path, EncodePng(n, n, px));
   const std::string error = ErrorOf([&] { World::LoadAny(path); });
   EXPECT_CONTAINS(error, path);
   EXPECT_CONTAINS(error, "triangles");

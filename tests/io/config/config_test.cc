@@ -369,7 +369,7 @@ TEST(ConfigTest, EveryFieldOfEveryOptionsStructHasItsReader) {
     ExpectVisitorCoversEveryField<std::decay_t<decltype(section)>>(key);
     ++sections;
   });
-  EXPECT_EQ(sections, 15);
+  EXPECT_EQ(sections, 16);
   // PipelineOptions itself: every member is a visited section.
   SectionSizes sl;
   all.VisitSections(sl);

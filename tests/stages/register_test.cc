@@ -1,0 +1,232 @@
+#include "stages/register.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/stages/synthetic.h"
+
+namespace roomex {
+namespace {
+
+// An 8 x 6 m room with furniture that breaks its symmetry, and a second room far away.
+test::BoxWorld FurnishedRoom() {
+  test::BoxWorld w;
+  w.room = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(8, 6, 2.6));
+  w.solids = {
+      Eigen::AlignedBox3d(Eigen::Vector3d(0, 4.5, 0), Eigen::Vector3d(1.2, 6, 2.0)),      // wardrobe
+      Eigen::AlignedBox3d(Eigen::Vector3d(5, 1, 0), Eigen::Vector3d(6.6, 1.8, 0.75)),     // table
+      Eigen::AlignedBox3d(Eigen::Vector3d(3.4, 3.8, 0), Eigen::Vector3d(3.8, 4.2, 2.6)),  // column
+      Eigen::AlignedBox3d(Eigen::Vector3d(7.2, 3, 0), Eigen::Vector3d(8, 5.5, 1.1)),      // shelf
+  };
+  return w;
+}
+
+SensorOptions Sensor() {
+  SensorOptions s;
+  s.azimuth_step_deg = 1.0;
+  s.elevation_step_deg = 2.0;
+  return s;
+}
+
+Eigen::Isometry3d PoseAt(double x, double y, double yaw_rad, double z = 1.0) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translate(Eigen::Vector3d(x, y, z));
+  T.rotate(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()));
+  return T;
+}
+
+// A scan taken at `T_true` (its points in the sensor frame), reported at `T_reported`.
+Scan ScanAt(const test::BoxWorld& w, const Eigen::Isometry3d& T_true,
+            const Eigen::Isometry3d& T_reported, int id) {
+  const Scan aligned = test::BoxWorldScan(w, T_true.translation().head<2>(), Sensor(), id);
+  Scan s = aligned;
+  s.points_sensor = std::make_shared<Cloud>();
+  const Eigen::Matrix3f R_inv = T_true.linear().transpose().cast<float>();
+  for (const pcl::PointXYZ& p : *aligned.points_sensor) {
+    pcl::PointXYZ q;
+    q.getVector3fMap() = R_inv * p.getVector3fMap();
+    s.points_sensor->push_back(q);
+  }
+  s.T_world_sensor = T_reported;
+  return s;
+}
+
+double YawOf(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
+
+RegisterOptions On() {
+  RegisterOptions o;
+  o.enabled = true;
+  return o;
+}
+
+TEST(RegistrationTest, DisabledKeepsTheReportedPose) {
+  Registration reg;  // enabled = false by default
+  const Eigen::Isometry3d T = PoseAt(2, 2, 0.3);
+  const RegisterResult r = reg.Run(ScanAt(FurnishedRoom(), T, PoseAt(2.5, 2, 0.4), 0));
+  EXPECT_EQ(r.status, RegisterResult::Status::kDisabled);
+  EXPECT_TRUE(r.T_world_sensor.isApprox(PoseAt(2.5, 2, 0.4)));
+}
+
+TEST(RegistrationTest, RecoversTheTruePoseFromAReportedPoseThatIsOffByThirtyCentimetresAndFiveDegrees) {
+  for (RegisterOptions::Method method :
+       {RegisterOptions::Method::kGicp, RegisterOptions::Method::kNdt,
+        RegisterOptions::Method::kPointToPlane}) {
+    SCOPED_TRACE(static_cast<int>(method));
+    RegisterOptions o = On();
+    o.method = method;
+    Registration reg(o);
+    const test::BoxWorld w = FurnishedRoom();
+    const RegisterResult first = reg.Run(ScanAt(w, PoseAt(2, 2, 0.0), PoseAt(2, 2, 0.0), 0));
+    EXPECT_EQ(first.status, RegisterResult::Status::kFirstScan);
+    const Eigen::Isometry3d T_true = PoseAt(4.5, 3.0, 0.6);
+    const Eigen::Isometry3d T_reported = PoseAt(4.8, 2.9, 0.6 + 5 * kDegToRad);
+    const RegisterResult r = reg.Run(ScanAt(w, T_true, T_reported, 1));
+    ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+    EXPECT_LT((r.T_world_sensor.translation() - T_true.translation()).norm(), 0.01);
+    EXPECT_LT(std::abs(YawOf(r.T_world_sensor) - YawOf(T_true)), 0.1 * kDegToRad);
+    EXPECT_GT(r.overlap, 0.8);
+    EXPECT_GT(r.correction_m, 0.25);  // it moved the pose, by about the error
+  }
+}
+
+TEST(RegistrationTest, TheNextScanIsSeededWithTheCorrectionTheLastOneNeeded) {
+  Registration reg(On());
+  const test::BoxWorld w = FurnishedRoom();
+  // Odometry that is off by a constant 0.25 m in x from the second scan on.
+  const Eigen::Isometry3d offset = PoseAt(0.25, 0, 0, 0);
+  reg.Run(ScanAt(w, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+  const RegisterResult second = reg.Run(ScanAt(w, PoseAt(3, 2, 0), offset * PoseAt(3, 2, 0), 1));
+  ASSERT_EQ(second.status, RegisterResult::Status::kRegistered) << second.note;
+  const Eigen::Isometry3d T_true = PoseAt(4, 3, 0.2);
+  const RegisterResult third = reg.Run(ScanAt(w, T_true, offset * T_true, 2));
+  ASSERT_EQ(third.status, RegisterResult::Status::kRegistered) << third.note;
+  // The seed already holds the correction: the third fit had (almost) nothing to do.
+  EXPECT_LT((third.T_world_seed.translation() - T_true.translation()).norm(), 0.03);
+  EXPECT_LT(third.correction_m, 0.03);
+}
+
+TEST(RegistrationTest, AFitThatJumpsFartherThanTheOdometryCanExplainFallsBackToTheSeed) {
+  RegisterOptions o = On();
+  o.max_jump_m = 0.05;
+  o.max_jump_per_m = 0.0;
+  Registration reg(o);
+  const test::BoxWorld w = FurnishedRoom();
+  reg.Run(ScanAt(w, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+  const int map_points = reg.map_points();
+  const Eigen::Isometry3d T_reported = PoseAt(4.3, 3, 0.3);
+  const RegisterResult r = reg.Run(ScanAt(w, PoseAt(4, 3, 0.3), T_reported, 1));
+  EXPECT_EQ(r.status, RegisterResult::Status::kJump);
+  EXPECT_EQ(reg.map_points(), map_points);  // its uncertain pose stays out of the map
+  EXPECT_TRUE(r.T_world_sensor.isApprox(T_reported, 1e-9));
+  EXPECT_NE(r.note.find("more than"), std::string::npos) << r.note;
+  EXPECT_TRUE(reg.correction().isApprox(Eigen::Isometry3d::Identity()));  // nothing learnt
+}
+
+TEST(RegistrationTest, AScanOfSomewhereTheMapHasNotSeenFallsBackToTheSeed) {
+  Registration reg(On());
+  test::BoxWorld a = FurnishedRoom();
+  reg.Run(ScanAt(a, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+  // Reported inside the first room, but taken in a room of a different shape.
+  test::BoxWorld b;
+  b.room = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(3, 12, 4.0));
+  const Eigen::Isometry3d T_reported = PoseAt(2.2, 2.1, 0.05);
+  const RegisterResult r = reg.Run(ScanAt(b, PoseAt(1.5, 6, 0), T_reported, 1));
+  EXPECT_FALSE(r.accepted());
+  EXPECT_TRUE(r.status == RegisterResult::Status::kLowOverlap ||
+              r.status == RegisterResult::Status::kPoorFit ||
+              r.status == RegisterResult::Status::kJump)
+      << ToString(r.status);
+  EXPECT_TRUE(r.T_world_sensor.isApprox(T_reported, 1e-9));
+}
+
+TEST(RegistrationTest, WithoutOdometryAHeadingSearchFindsAScanTurnedByAHundredDegrees) {
+  RegisterOptions o = On();
+  o.odometry = false;
+  Registration reg(o);
+  const test::BoxWorld w = FurnishedRoom();
+  reg.Run(ScanAt(w, PoseAt(3, 2.5, 0), PoseAt(0, 0, 0), 0));  // the map's frame is its own
+  const Eigen::Isometry3d T_true = PoseAt(3.6, 2.8, 100 * kDegToRad);
+  // Every pose reported as the identity: the second scan is seeded by the first.
+  const RegisterResult r = reg.Run(ScanAt(w, T_true, PoseAt(0, 0, 0), 1));
+  ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+  // Relative to the first scan (the map's origin at (3, 2.5)).
+  EXPECT_LT((r.T_world_sensor.translation().head<2>() - Vec2(0.6, 0.3)).norm(), 0.03);
+  EXPECT_LT(std::abs(std::remainder(YawOf(r.T_world_sensor) - 100 * kDegToRad, 2 * kPi)),
+            0.5 * kDegToRad);
+
+  // With one seed only, the same fit starts 100 degrees off and does not find it.
+  o.yaw_seeds = 1;
+  Registration single(o);
+  single.Run(ScanAt(w, PoseAt(3, 2.5, 0), PoseAt(0, 0, 0), 0));
+  const RegisterResult s = single.Run(ScanAt(w, T_true, PoseAt(0, 0, 0), 1));
+  EXPECT_FALSE(s.accepted() &&
+               std::abs(std::remainder(YawOf(s.T_world_sensor) - 100 * kDegToRad, 2 * kPi)) <
+                   0.5 * kDegToRad);
+}
+
+// Two rooms behind a 0.12 m wall with a door: the first scan maps room A, the second is
+// taken in room B at its true pose. Room B's face of the wall lies 0.12 m from room A's;
+// a map that did not know which side a surface was seen from would pull the scan onto it.
+TEST(RegistrationTest, AScanFromTheNextRoomIsNotPulledOntoTheFarFaceOfTheWallBetween) {
+  test::BoxWorld w;
+  w.room = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 6, 2.6));
+  w.solids = {
+      Eigen::AlignedBox3d(Eigen::Vector3d(5, 0, 0), Eigen::Vector3d(5.12, 2.6, 2.6)),
+      Eigen::AlignedBox3d(Eigen::Vector3d(5, 3.5, 0), Eigen::Vector3d(5.12, 6, 2.6)),
+      Eigen::AlignedBox3d(Eigen::Vector3d(5, 2.6, 2.1), Eigen::Vector3d(5.12, 3.5, 2.6)),  // lintel
+      Eigen::AlignedBox3d(Eigen::Vector3d(1, 4.5, 0), Eigen::Vector3d(2.2, 6, 2.0)),       // wardrobe
+  };
+  Registration reg(On());
+  reg.Run(ScanAt(w, PoseAt(2.5, 3.0, 0), PoseAt(2.5, 3.0, 0), 0));
+  // Reported 8 cm and 2 degrees off, so that keeping the reported pose fails too.
+  const Eigen::Isometry3d T_true = PoseAt(5.6, 3.05, 0.1);
+  const RegisterResult r = reg.Run(ScanAt(w, T_true, PoseAt(5.6, 3.13, 0.1 + 2 * kDegToRad), 1));
+  ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+  EXPECT_LT((r.T_world_sensor.translation() - T_true.translation()).norm(), 0.03)
+      << (r.T_world_sensor.translation() - T_true.translation()).transpose() << " overlap "
+      << r.overlap << " map " << r.map_points;
+}
+
+TEST(RegistrationTest, TheLocalMapStaysWithinItsLimit) {
+  RegisterOptions o = On();
+  o.map_max_points = 1000;
+  Registration reg(o);
+  const test::BoxWorld w = FurnishedRoom();
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Isometry3d T = PoseAt(2 + i, 2 + 0.5 * i, 0.1 * i);
+    reg.Run(ScanAt(w, T, T, i));
+    EXPECT_LE(reg.map_points(), 1000);
+  }
+  EXPECT_GT(reg.map_points(), 500);
+}
+
+TEST(RegisterOptionsTest, OutOfRangeValuesAreRefusedByName) {
+  RegisterOptions o;
+  o.voxel_m = 0.0;
+  try {
+    o.Validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("register.voxel_m"), std::string::npos);
+  }
+  o = RegisterOptions();
+  o.map_max_points = 1 << 30;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+TEST(TrajectoryErrorTest, GivesTheRmsAndLargestErrorInPositionAndHeading) {
+  const std::vector<Eigen::Isometry3d> truth = {PoseAt(0, 0, 0), PoseAt(1, 0, 0), PoseAt(2, 0, 0)};
+  const std::vector<Eigen::Isometry3d> est = {PoseAt(0, 0, 0), PoseAt(1, 0.3, 0),
+                                              PoseAt(2, 0.4, 2 * kDegToRad)};
+  const TrajectoryError e = ComputeTrajectoryError(est, truth);
+  EXPECT_EQ(e.poses, 3);
+  EXPECT_NEAR(e.rmse_m, std::sqrt((0.09 + 0.16) / 3), 1e-9);
+  EXPECT_NEAR(e.max_m, 0.4, 1e-9);
+  EXPECT_NEAR(e.max_yaw_deg, 2.0, 1e-9);
+  EXPECT_NEAR(e.rmse_yaw_deg, std::sqrt(4.0 / 3), 1e-9);
+  EXPECT_NEAR(e.max_rot_deg, 2.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace roomex

@@ -58,20 +58,6 @@ Eigen::Isometry3d Rigid(const Eigen::Matrix4f& T) {
   return out;
 }
 
-Cloud::Ptr Transformed(const Cloud& in, const Eigen::Isometry3d& T) {
-  auto out = std::make_shared<Cloud>();
-  out->reserve(in.size());
-  const Eigen::Isometry3f Tf = T.cast<float>();
-  for (const pcl::PointXYZ& p : in) {
-    pcl::PointXYZ q;
-    q.getVector3fMap() = Tf * p.getVector3fMap();
-    out->push_back(q);
-  }
-  out->width = static_cast<std::uint32_t>(out->size());
-  out->height = 1;
-  return out;
-}
-
 pcl::PointCloud<pcl::PointNormal>::Ptr WithNormals(const Cloud::Ptr& cloud) {
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
   ne.setInputCloud(cloud);

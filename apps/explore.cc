@@ -257,6 +257,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   so.name = world.name;
   so.figure_per_scan = args.figure_per_scan;
   so.export_models = args.export_models;
+  so.pose_figure = poses_estimated;
   so.reachable_free_area_m2 = truth.reachable_free_area_m2;
   so.context_boxes = ContextBoxes(world, options.sensor.mount_height_m);
   Session session(options, so);
@@ -290,7 +291,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
         d.registration.status != RegisterResult::Status::kDisabled ? d.registration.T_world_sensor
                                                                    : scan.T_world_sensor;
     const Eigen::Isometry3d T_true_map = T_true * T_used.inverse();
-    const double yaw_true_map = std::atan2(T_true_map.linear()(1, 0), T_true_map.linear()(0, 0));
+    const double yaw_true_map = RobotPoseOf(T_true_map).yaw_rad;
     auto to_true = [&](const Vec2& goal_map) -> Vec2 {
       if (!poses_estimated) return goal_map;
       return (T_true_map * Eigen::Vector3d(goal_map.x(), goal_map.y(), T_used.translation().z()))

@@ -281,6 +281,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
   session_options.name = SequenceName(args.dir);
   session_options.figure_per_scan = args.figure_per_scan;
   session_options.export_models = args.export_models;
+  session_options.pose_figure = options.registration.enabled || !reference.empty();
   Session session(options, session_options);
   if (!args.quiet)
     progress << "roomex process: " << args.dir << ": " << reader->size() << " "

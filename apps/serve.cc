@@ -205,6 +205,7 @@ void Server::ReplayJournal(const io::JournalRecovery& recovered) {
   if (so.name.empty()) so.name = "serve";
   so.figure_per_scan = options_.figure_per_scan;
   so.export_models = options_.export_models;
+  so.pose_figure = pipeline_.registration.enabled;
   session_ = std::make_unique<Session>(pipeline_, so);
 
   // Resume: every journaled scan goes through the fresh Session, in order, before any

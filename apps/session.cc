@@ -138,7 +138,7 @@ Decision Session::Process(const Scan& scan, const Pose2& robot) {
   if (registered && d.registration.map_points > 0)
     report_.registration_distances_m.emplace_back(d.registration.median_distance_seed_m,
                                                   d.registration.median_distance_m);
-  {
+  if (session_.pose_figure) {
     // Every k-th return within 5 cm of the sensor's horizontal plane, for the pose figure.
     std::vector<Eigen::Vector3f> band;
     if (scan.points_sensor) {
@@ -332,7 +332,7 @@ void Session::Finish(const std::string& status, double path_length_m) {
       io::WriteKittiPoses(folder_->ModelPath("poses_registered.txt"), report_.poses_used);
       report_.files["poses_registered"] = "model/poses_registered.txt";
     }
-    if (!report_.registration_status.empty() || !reference_poses_.empty()) WritePoseFigure();
+    if (session_.pose_figure) WritePoseFigure();
   } catch (const std::runtime_error& err) {
     report_.write_errors.push_back(err.what());
   }

@@ -26,6 +26,9 @@ struct SessionOptions {
   bool figure_per_scan = true;         // figures/scan_NNN.svg and voxels_scan_NNN.svg
   bool export_models = true;           // model/room_<id>.ot, dense.ply|pcd, building.ot|bt
   bool write_scans = true;             // scans/scan_NNNNNN.pcd and poses.txt
+  // figures/poses.svg, the scans placed by each set of poses: keeps a few points of every
+  // scan (at most 100,000 in all). Set it when poses are registered or measured.
+  bool pose_figure = false;
   // The pipeline's scan store keeps points in <out_dir>/store/ (removed at Finish) and
   // only poses in memory, so memory does not grow with every scan taken.
   bool scan_store_on_disk = true;

@@ -1,5 +1,6 @@
 #include "stages/register.h"
 
+#include <pcl/common/io.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/registration/gicp.h>
@@ -113,10 +114,9 @@ TrajectoryError ComputeTrajectoryError(const std::vector<Eigen::Isometry3d>& est
     const Eigen::Isometry3d& a = estimate[i];
     const Eigen::Isometry3d& b = reference[i];
     const double dt = (a.translation() - b.translation()).norm();
-    const auto yaw = [](const Eigen::Isometry3d& T) {
-      return std::atan2(T.linear()(1, 0), T.linear()(0, 0));
-    };
-    const double dyaw = std::abs(std::remainder(yaw(a) - yaw(b), 2.0 * kPi)) / kDegToRad;
+    const double dyaw =
+        std::abs(std::remainder(RobotPoseOf(a).yaw_rad - RobotPoseOf(b).yaw_rad, 2.0 * kPi)) /
+        kDegToRad;
     const double drot = RotationAngle(a.linear().transpose() * b.linear()) / kDegToRad;
     t2 += dt * dt;
     yaw2 += dyaw * dyaw;
@@ -211,14 +211,19 @@ struct Registration::LocalMap {
     for (std::size_t i = keep; i < by_distance.size(); ++i) voxels.erase(by_distance[i].second);
   }
   // The points within radius_m of `center` on surfaces that face it (it lies on the side
-  // they were seen from).
-  Cloud::Ptr Near(const Eigen::Vector3d& center, double radius_m) const {
-    auto out = std::make_shared<Cloud>();
+  // they were seen from), with their normals.
+  pcl::PointCloud<pcl::PointNormal>::Ptr Near(const Eigen::Vector3d& center,
+                                              double radius_m) const {
+    auto out = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
     const float r2 = static_cast<float>(radius_m * radius_m);
     const Eigen::Vector3f c = center.cast<float>();
     for (const auto& [key, e] : voxels) {
       const Eigen::Vector3f d = c - e.point.getVector3fMap();
-      if (d.squaredNorm() <= r2 && d.dot(e.normal) > 0.0f) out->push_back(e.point);
+      if (d.squaredNorm() > r2 || d.dot(e.normal) <= 0.0f) continue;
+      pcl::PointNormal p;
+      p.getVector3fMap() = e.point.getVector3fMap();
+      p.getNormalVector3fMap() = e.normal;
+      out->push_back(p);
     }
     out->width = static_cast<std::uint32_t>(out->size());
     out->height = 1;
@@ -249,7 +254,10 @@ namespace {
 // clouds (GICP's covariances, NDT's cells, the normals, the k-d trees) is derived once.
 class Aligner {
  public:
-  Aligner(const RegisterOptions& o, const Cloud::Ptr& source_sensor, const Cloud::Ptr& target_world)
+  // `target_normals_world`: the target with the local map's normals (point-to-plane
+  // fits against them; the other methods take `target_world`, the same points).
+  Aligner(const RegisterOptions& o, const Cloud::Ptr& source_sensor, const Cloud::Ptr& target_world,
+          const pcl::PointCloud<pcl::PointNormal>::Ptr& target_normals_world)
       : method_(o.method) {
     switch (method_) {
       case RegisterOptions::Method::kGicp:
@@ -266,10 +274,9 @@ class Aligner {
         break;
       case RegisterOptions::Method::kPointToPlane: {
         const auto source = WithNormals(source_sensor);
-        const auto target = WithNormals(target_world);
-        usable_ = source->size() >= 10 && target->size() >= 10;
+        usable_ = source->size() >= 10 && target_normals_world->size() >= 10;
         icp_.setInputSource(source);
-        icp_.setInputTarget(target);
+        icp_.setInputTarget(target_normals_world);
         icp_.setTransformationEpsilon(1e-6);
         break;
       }
@@ -397,7 +404,9 @@ RegisterResult Registration::Run(const Scan& scan) {
     r.status = RegisterResult::Status::kFirstScan;
     return finish(T_seed);
   }
-  const Cloud::Ptr target = map_->Near(T_seed.translation(), options_.map_radius_m);
+  const auto target_normals = map_->Near(T_seed.translation(), options_.map_radius_m);
+  const auto target = std::make_shared<Cloud>();
+  pcl::copyPointCloud(*target_normals, *target);
   r.map_points = static_cast<int>(target->size());
   if (source->size() < 50 || target->size() < 50) {
     r.status = RegisterResult::Status::kTooFewPoints;
@@ -416,7 +425,7 @@ RegisterResult Registration::Run(const Scan& scan) {
   if (!options_.odometry && options_.yaw_seeds > 1) {
     // On the scan thinned to three voxels: a heading is told apart by the walls alone.
     const Cloud::Ptr coarse_source = Downsample(*source, 3.0 * options_.voxel_m);
-    Aligner coarse_aligner(options_, coarse_source, target);
+    Aligner coarse_aligner(options_, coarse_source, target, target_normals);
     double best_overlap = -1.0;
     for (int k = 0; k < options_.yaw_seeds; ++k) {
       Eigen::Isometry3d T_k = T_seed;
@@ -443,7 +452,7 @@ RegisterResult Registration::Run(const Scan& scan) {
   // share of points within fine_correspondence_m of the map.)
   const bool ndt = options_.method == RegisterOptions::Method::kNdt;
   const double fine_m = options_.fine_correspondence_m;
-  Aligner aligner(options_, source, target);
+  Aligner aligner(options_, source, target, target_normals);
   auto run_schedule = [&](const std::vector<double>& schedule_m) {
     Fit fit;
     fit.T_world_sensor = T_start;

@@ -224,8 +224,8 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
         {"position_seed",
          {g.T_world_seed.translation().x(), g.T_world_seed.translation().y(),
           g.T_world_seed.translation().z()}},
-        {"yaw_seed_rad", std::atan2(g.T_world_seed.linear()(1, 0), g.T_world_seed.linear()(0, 0))},
-        {"yaw_used_rad", std::atan2(g.T_world_sensor.linear()(1, 0), g.T_world_sensor.linear()(0, 0))}};
+        {"yaw_seed_rad", RobotPoseOf(g.T_world_seed).yaw_rad},
+        {"yaw_used_rad", RobotPoseOf(g.T_world_sensor).yaw_rad}};
   }
   j["times_ms"] = d.times_ms;
   if (!d.note.empty()) j["note"] = d.note;

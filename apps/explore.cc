@@ -510,7 +510,7 @@ int Explore(int argc, char** argv) {
               std::vector<std::pair<std::string, bool>>{{"on", true}, {"off", false}},
               &a.register_scans)
       .Choice("--register-method", "registration by gicp, ndt or point_to_plane ICP (default: "
-                                   "the config's, gicp)",
+                                   "the config's, point_to_plane)",
               std::vector<std::pair<std::string, RegisterOptions::Method>>{
                   {"gicp", RegisterOptions::Method::kGicp},
                   {"ndt", RegisterOptions::Method::kNdt},

@@ -395,8 +395,8 @@ int Process(int argc, char** argv) {
               std::vector<std::string>{"auto"}, [&](const std::string&) { a.floor_auto = true; })
       .Switch("--no-scan-figures", "only the final figures, no figures/scan_NNN.svg",
               &a.figure_per_scan, false)
-      .Switch("--register", "register each scan against the scans before it (PCL GICP by "
-                            "default, register.method), seeded by the recorded poses; poses "
+      .Switch("--register", "register each scan against the scans before it (PCL "
+                            "point-to-plane ICP by default, register.method), seeded by the recorded poses; poses "
                             "that are all the same are taken as none",
               &a.register_scans, true)
       .Choice("--reference-poses", "measure the poses used against these (another pose source "

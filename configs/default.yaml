@@ -15,7 +15,7 @@
 sensor: scanner360
 
 # register: each scan's pose refined against a local map of the scans before it (PCL
-# GICP, NDT or point-to-plane ICP), seeded by the reported pose and the last correction;
+# point-to-plane ICP by default, GICP or NDT), seeded by the reported pose and the last correction;
 # a fit with too little overlap, a poor residual or a jump larger than the odometry can
 # explain keeps the reported pose. Off by default (explore --drift turns it on).
 #   enabled (true | false), method (gicp | ndt | point_to_plane), odometry (true | false),

@@ -6,6 +6,7 @@
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/ndt.h>
+#include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
 #include <pcl/search/kdtree.h>
 
 #include <algorithm>
@@ -77,6 +78,28 @@ pcl::PointCloud<pcl::PointNormal>::Ptr WithNormals(const Cloud::Ptr& cloud) {
   kept->height = 1;
   return kept;
 }
+
+// PCL's point-to-plane step, kept from leaving the fit with a non-finite transformation:
+// on too few pairs, or pairs whose planes leave a direction unconstrained (a map of one
+// wall), the linear system is singular. The step then moves nothing, the fit converges
+// where it is, and the checks after it judge it.
+class GuardedPointToPlane
+    : public pcl::registration::TransformationEstimationPointToPlaneLLS<pcl::PointNormal,
+                                                                         pcl::PointNormal> {
+ public:
+  using Base = pcl::registration::TransformationEstimationPointToPlaneLLS<pcl::PointNormal,
+                                                                           pcl::PointNormal>;
+  using Base::estimateRigidTransformation;
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& source,
+                                   const pcl::PointCloud<pcl::PointNormal>& target,
+                                   const pcl::Correspondences& pairs,
+                                   Matrix4& T) const override {
+    T.setIdentity();
+    if (pairs.size() < 6) return;
+    Base::estimateRigidTransformation(source, target, pairs, T);
+    if (!T.allFinite()) T.setIdentity();
+  }
+};
 
 struct Fit {
   bool converged = false;
@@ -275,6 +298,7 @@ class Aligner {
       case RegisterOptions::Method::kPointToPlane: {
         const auto source = WithNormals(source_sensor);
         usable_ = source->size() >= 10 && target_normals_world->size() >= 10;
+        icp_.setTransformationEstimation(std::make_shared<GuardedPointToPlane>());
         icp_.setInputSource(source);
         icp_.setInputTarget(target_normals_world);
         icp_.setTransformationEpsilon(1e-6);

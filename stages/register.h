@@ -22,7 +22,10 @@ struct RegisterOptions {
     kPointToPlane,  // ICP with the point-to-plane error, PCL's IterativeClosestPointWithNormals
   };
   bool enabled = false;              // off: every scan keeps its reported pose
-  Method method = Method::kGicp;
+  // Point-to-plane against the local map's own normals: measured against GICP on the
+  // office with drift (two seeds: 0.036 / 0.029 m RMSE where GICP gave 0.017 / 0.466 m,
+  // with a 2 m jump) and on 3DTK (0.37 deg from the .frames where GICP gave 0.54).
+  Method method = Method::kPointToPlane;
   // The reported poses come from odometry. False: they carry no motion (a recording whose
   // poses are all the identity); each scan is then seeded by the last registered pose,
   // searched over yaw_seeds headings, and no jump bound applies.

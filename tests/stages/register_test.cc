@@ -188,17 +188,26 @@ TEST(RegistrationTest, AScanFromTheNextRoomIsNotPulledOntoTheFarFaceOfTheWallBet
       << r.overlap << " map " << r.map_points;
 }
 
-TEST(RegistrationTest, TheLocalMapStaysWithinItsLimit) {
-  RegisterOptions o = On();
-  o.map_max_points = 1000;
-  Registration reg(o);
-  const test::BoxWorld w = FurnishedRoom();
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Isometry3d T = PoseAt(2 + i, 2 + 0.5 * i, 0.1 * i);
-    reg.Run(ScanAt(w, T, T, i));
-    EXPECT_LE(reg.map_points(), 1000);
+// A local map thinned to 1,000 points leaves point-to-plane steps with too few pairs, or
+// a singular system (PCL's estimate was not finite and the next step aborted the
+// process): every method still gives a finite pose.
+TEST(RegistrationTest, TheLocalMapStaysWithinItsLimitAndEveryMethodGivesAFinitePoseOnIt) {
+  for (RegisterOptions::Method method :
+       {RegisterOptions::Method::kGicp, RegisterOptions::Method::kNdt,
+        RegisterOptions::Method::kPointToPlane}) {
+    RegisterOptions o = On();
+    o.method = method;
+    o.map_max_points = 1000;
+    Registration reg(o);
+    const test::BoxWorld w = FurnishedRoom();
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Isometry3d T = PoseAt(2 + i, 2 + 0.5 * i, 0.1 * i);
+      const RegisterResult r = reg.Run(ScanAt(w, T, T, i));
+      EXPECT_TRUE(r.T_world_sensor.matrix().allFinite()) << ToString(method);
+      EXPECT_LE(reg.map_points(), 1000);
+    }
+    EXPECT_GT(reg.map_points(), 500);
   }
-  EXPECT_GT(reg.map_points(), 500);
 }
 
 TEST(RegisterOptionsTest, OutOfRangeValuesAreRefusedByName) {

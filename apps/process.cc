@@ -396,8 +396,8 @@ int Process(int argc, char** argv) {
       .Switch("--no-scan-figures", "only the final figures, no figures/scan_NNN.svg",
               &a.figure_per_scan, false)
       .Switch("--register", "register each scan against the scans before it (PCL "
-                            "point-to-plane ICP by default, register.method), seeded by the recorded poses; poses "
-                            "that are all the same are taken as none",
+                            "point-to-plane ICP by default, register.method), seeded by the "
+                            "recorded poses; poses that are all the same are taken as none",
               &a.register_scans, true)
       .Choice("--reference-poses", "measure the poses used against these (another pose source "
                                    "of the same sequence, e.g. 3dtk for the .frames)",

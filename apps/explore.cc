@@ -72,33 +72,6 @@ std::string Timestamp() {
   return buf;
 }
 
-// The oracle depends only on the world, the sensor, the robot and the scoring options:
-// it is cached under a key of all of them.
-std::string OracleKey(const sim::World& world, const SensorOptions& sensor,
-                      const sim::RobotOptions& robot, const sim::CoverageOptions& c,
-                      const sim::OracleOptions& o, unsigned seed) {
-  std::ostringstream k;
-  k << std::setprecision(17) << world.name << world.mesh.vertices.size() << ' '
-    << world.mesh.triangles.size();
-  std::size_t h = 0;
-  for (const auto& v : world.mesh.vertices)
-    h = h * 1000003u ^ std::hash<float>()(v.x() + 3 * v.y() + 7 * v.z());
-  for (const auto& t : world.mesh.triangles) h = h * 1000003u ^ (t[0] + 31 * t[1] + 977 * t[2]);
-  k << ' ' << h << ' ' << world.start.x_m << ' ' << world.start.y_m << ' ' << sensor.name
-    << static_cast<int>(sensor.model) << sensor.mount_height_m << sensor.min_range_m
-    << sensor.max_range_m << sensor.range_noise_sigma_m << sensor.azimuth_min_deg
-    << sensor.azimuth_max_deg << sensor.azimuth_step_deg << sensor.elevation_min_deg
-    << sensor.elevation_max_deg << sensor.elevation_step_deg;
-  for (double e : sensor.beam_elevations_deg) k << ',' << e;
-  k << ' ' << robot.radius_m << robot.height_m << robot.clearance_m << robot.resolution_m << ' '
-    << c.samples_per_m2 << c.tolerance_m << c.drop_buried << c.buried_probe_m << c.seed;
-  for (double t : c.curve_tolerances_m) k << ',' << t;
-  k << ' ' << o.grid_step_m << o.headings << o.seed << ' ' << seed;
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%016zx", std::hash<std::string>()(k.str()));
-  return buf;
-}
-
 bool LoadOracle(const std::string& file, std::size_t samples, sim::OracleResult* r) {
   std::ifstream in(file, std::ios::binary);
   if (!in) return false;
@@ -196,6 +169,38 @@ void WriteCoverageByRoom(const Session& session, const sim::World& world,
 }
 
 }  // namespace
+
+std::string OracleKey(const sim::World& world, const SensorOptions& sensor,
+                      const sim::RobotOptions& robot, const sim::CoverageOptions& c,
+                      const sim::OracleOptions& o, unsigned seed) {
+  std::ostringstream k;
+  k << std::setprecision(17) << world.name << world.mesh.vertices.size() << ' '
+    << world.mesh.triangles.size();
+  std::size_t h = 0;
+  for (const auto& v : world.mesh.vertices)
+    h = h * 1000003u ^ std::hash<float>()(v.x() + 3 * v.y() + 7 * v.z());
+  for (const auto& t : world.mesh.triangles) h = h * 1000003u ^ (t[0] + 31 * t[1] + 977 * t[2]);
+  // Where the robot may not drive (an OctoMap world's space not known to be free) changes
+  // where the oracle can scan from.
+  const sim::KeepOutMap& ko = world.keep_out;
+  k << ' ' << ko.origin_world.x() << ',' << ko.origin_world.y() << ',' << ko.resolution_m << ','
+    << ko.width << ',' << ko.height << ','
+    << std::hash<std::string>()(std::string(ko.blocked.begin(), ko.blocked.end()));
+  k << ' ' << h << ' ' << world.start.x_m << ' ' << world.start.y_m << ' ' << sensor.name
+    << static_cast<int>(sensor.model) << sensor.mount_height_m << sensor.min_range_m
+    << sensor.max_range_m << sensor.range_noise_sigma_m << sensor.azimuth_min_deg
+    << sensor.azimuth_max_deg << sensor.azimuth_step_deg << sensor.elevation_min_deg
+    << sensor.elevation_max_deg << sensor.elevation_step_deg;
+  for (double e : sensor.beam_elevations_deg) k << ',' << e;
+  k << ' ' << robot.radius_m << robot.height_m << robot.clearance_m << robot.resolution_m << ' '
+    << c.samples_per_m2 << c.tolerance_m << c.drop_buried << c.buried_probe_m << c.seed;
+  for (double t : c.curve_tolerances_m) k << ',' << t;
+  k << ' ' << o.grid_step_m << o.headings << o.seed << ' ' << seed;
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%016zx", std::hash<std::string>()(k.str()));
+  return buf;
+}
+
 
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress) {
   const auto t0 = std::chrono::steady_clock::now();

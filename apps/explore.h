@@ -8,6 +8,8 @@
 #include "io/report/run_folder.h"
 #include "pipeline/explorer.h"
 #include "sim/coverage.h"
+#include "sim/coverage_oracle.h"
+#include "sim/robot.h"
 #include "sim/world.h"
 
 namespace roomex::app {
@@ -52,6 +54,13 @@ struct ExploreOutcome {
 // Runs the loop scan -> decide -> drive until done or max_scans. Progress lines
 // go to `progress`. Throws std::runtime_error (or io::ConfigError) on bad input.
 ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& progress);
+
+// The oracle depends only on the world (its mesh, start and where the robot may not
+// drive), the sensor, the robot and the scoring options: it is cached under a key of
+// all of them.
+std::string OracleKey(const sim::World& world, const SensorOptions& sensor,
+                      const sim::RobotOptions& robot, const sim::CoverageOptions& c,
+                      const sim::OracleOptions& o, unsigned seed);
 
 // The command line: dispatches to the subcommands (each parses its flags with
 // apps/flags.h); returns the exit code.

@@ -438,5 +438,26 @@ TEST(ExploreDriftTest, RegistrationKeepsTheDriftingPosesNearTheTruth) {
   EXPECT_TRUE(report["room_score"].contains("recall_room_mean"));
 }
 
+// The cached oracle of one world must not be taken for another's: two worlds that differ
+// only in where the robot may not drive (an OctoMap world's unknown space) get different
+// keys, and the same world the same key.
+TEST(OracleCacheTest, TheKeyChangesWithWhereTheRobotMayNotDrive) {
+  sim::World a = sim::LoadYamlWorld(kSrc + "/data/worlds/office.yaml");
+  const SensorOptions sensor;
+  const sim::RobotOptions robot;
+  const sim::CoverageOptions coverage;
+  const sim::OracleOptions oracle;
+  const std::string key = OracleKey(a, sensor, robot, coverage, oracle, 1);
+  EXPECT_EQ(key, OracleKey(a, sensor, robot, coverage, oracle, 1));
+  sim::World b = a;
+  b.keep_out.resolution_m = 0.1;
+  b.keep_out.width = b.keep_out.height = 4;
+  b.keep_out.blocked.assign(16, 0);
+  const std::string open_key = OracleKey(b, sensor, robot, coverage, oracle, 1);
+  EXPECT_NE(open_key, key);
+  b.keep_out.blocked[5] = 1;
+  EXPECT_NE(OracleKey(b, sensor, robot, coverage, oracle, 1), open_key);
+}
+
 }  // namespace
 }  // namespace roomex::app

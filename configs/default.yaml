@@ -58,9 +58,11 @@ sensor: scanner360
 #   max_outside_m, join_m, split_m, min_explored_fraction, window_m
 # rooms:
 
-# grid_rooms: the second room detector, a watershed of the explored grid's clearance.
+# grid_rooms: the second room detector, a watershed of the explored grid's clearance;
+# at the end, every room's outline grown over the furniture that stands in it.
 #   enabled (true | false), door_width_m, min_area_m2, min_new_fraction,
-#   min_prominence_m, walls_only (true | false), simplify_cells, cell_m, window_m
+#   min_prominence_m, walls_only (true | false), simplify_cells, cell_m, window_m,
+#   furniture_reach_m
 # grid_rooms:
 
 # voxel: the room model of paper section 4 (OctoMap; the paper's 0.2 m = 0.008 m^3).

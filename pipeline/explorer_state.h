@@ -62,6 +62,7 @@ struct ExplorerState {
   WallMap walls;                      // A: real high-band edges of all scans
   std::vector<Room> rooms;            // detected so far, in order
   std::vector<RoomProgress> progress; // one per room
+  std::size_t rooms_grown = 0;        // rooms [0, rooms_grown) grown over their furniture
   ScanStore store;
   MeasurementPolygon last_polygon;
   std::vector<Vec2> visited;          // scan positions so far

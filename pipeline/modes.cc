@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "pipeline/explorer.h"
 #include "stages/ring.h"
@@ -127,6 +128,22 @@ class RoomsMode : public ModePolicy {
                              ExplorerState* s, Decision* d) const override {
     for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
       Add(std::move(r), d->scan_id, s, &d->new_rooms);
+    // The map is complete: each room not grown yet takes in the furniture inside it
+    // (online, its neighbours' unexplored space could not be told from furniture, and a
+    // grown room would change what Algorithm 1 closes next).
+    for (; s->rooms_grown < s->rooms.size(); ++s->rooms_grown) {
+      Room& room = s->rooms[s->rooms_grown];
+      std::vector<Room> others = s->rooms;
+      others.erase(others.begin() + static_cast<long>(s->rooms_grown));
+      const double before_m2 = room.area_m2;
+      st.grid_room_detector.GrowOverFurniture(s->grid, others, &room);
+      if (room.area_m2 > before_m2 + 0.05) {
+        char grew[96];
+        std::snprintf(grew, sizeof(grew), "room %d grown over its furniture by %.1f m^2; ", room.id,
+                      room.area_m2 - before_m2);
+        d->note += grew;
+      }
+    }
     if (!st.options.explore.rooms_in_3d) return false;
     for (std::size_t r = 0; r < s->rooms.size(); ++r) {
       if (s->progress[r].status != RoomProgress::Status::kPending) continue;

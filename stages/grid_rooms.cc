@@ -216,6 +216,8 @@ void GridRoomsOptions::Validate() const {
   RequireOption(min_prominence_m >= 0.0 && min_prominence_m <= 10.0, "grid_rooms.min_prominence_m",
                 "must be in [0, 10] m (0 = doors only)");
   RequireOption(cell_m >= 0.01 && cell_m <= 1.0, "grid_rooms.cell_m", "must be in [0.01, 1] m");
+  RequireOption(furniture_reach_m >= 0.0 && furniture_reach_m <= 5.0,
+                "grid_rooms.furniture_reach_m", "must be in [0, 5] m (0 = no growing)");
   RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
                 "must be in [0, 10000] m (0 = the whole grid)");
 }
@@ -328,6 +330,107 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
     out.push_back(std::move(room));
   }
   return out;
+}
+
+void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::vector<Room>& known,
+                                         Room* room) const {
+  if (!options_.enabled || options_.furniture_reach_m <= 0.0 || room->polygon.size() < 3 ||
+      grid.width() == 0)
+    return;
+  const double res = grid.resolution_m();
+  const int reach = static_cast<int>(std::ceil(options_.furniture_reach_m / res));
+  // The room's box and the reach around it, in cells of the grid.
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : room->polygon) box.extend(v);
+  const CellIndex lo = grid.ToCell(box.min()), hi = grid.ToCell(box.max());
+  const int x0 = std::clamp(lo.ix - reach - 1, 0, grid.width()),
+            y0 = std::clamp(lo.iy - reach - 1, 0, grid.height());
+  const int x1 = std::clamp(hi.ix + reach + 2, 0, grid.width()),
+            y1 = std::clamp(hi.iy + reach + 2, 0, grid.height());
+  const int w = x1 - x0, h = y1 - y0;
+  if (w < 3 || h < 3) return;
+  const Vec2 origin = grid.origin_world() + res * Vec2(x0, y0);
+  std::vector<cv::Point> pts;
+  for (const Vec2& v : room->polygon) {
+    const Vec2 p = (v - origin) / res;
+    pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+  }
+  cv::Mat1b inside(h, w, static_cast<unsigned char>(0));
+  cv::fillPoly(inside, std::vector<std::vector<cv::Point>>{pts}, 255);
+  // Distance of every cell to the room (0 inside): a dilation by `reach` in O(cells).
+  cv::Mat1f to_room;
+  cv::distanceTransform(255 - inside, to_room, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const cv::Mat1b others = RoomMask(known, origin, res, w, h);
+  // The cells that are not explored free space (a door, a corridor, the next room are):
+  // measured obstacles, and space no scan has seen.
+  cv::Mat1b obstacle(h, w, static_cast<unsigned char>(0)), unseen(h, w, static_cast<unsigned char>(0));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t f = grid.Flags(CellIndex{x0 + x, y0 + y});
+      if (f & (OccupancyGrid::kOccupied | OccupancyGrid::kWall)) obstacle(y, x) = 255;
+      else if (!(f & OccupancyGrid::kExplored)) unseen(y, x) = 255;
+    }
+  cv::Mat1b grown = inside.clone();
+  int added = 0;
+  auto near = [&](int x, int y) { return to_room(y, x) <= reach && !others(y, x); };
+  // The obstacles within reach: the faces of the furniture (and the room's own walls).
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (!inside(y, x) && obstacle(y, x) && near(x, y)) grown(y, x) = 255, ++added;
+  // Unseen space they enclose: a patch of it wholly within reach and in no other room
+  // (the inside of a wardrobe; not the space beyond a wall or outside the building,
+  // which reaches farther).
+  cv::Mat1i patch, stats;
+  cv::Mat1d centroids;
+  const int patches = cv::connectedComponentsWithStats(unseen, patch, stats, centroids, 4);
+  std::vector<char> enclosed(static_cast<std::size_t>(patches), 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int k = patch(y, x);
+      if (k == 0) continue;
+      if (!near(x, y) || x == 0 || y == 0 || x == w - 1 || y == h - 1)
+        enclosed[static_cast<std::size_t>(k)] = 0;
+    }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (patch(y, x) > 0 && enclosed[static_cast<std::size_t>(patch(y, x))] && !inside(y, x))
+        grown(y, x) = 255, ++added;
+  // And what is not explored free within the room's convex hull: the space behind
+  // furniture that stands away from the walls is seen from no side.
+  std::vector<cv::Point> hull;
+  cv::convexHull(pts, hull);
+  cv::Mat1b hull_mask(h, w, static_cast<unsigned char>(0));
+  cv::fillConvexPoly(hull_mask, hull, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (!grown(y, x) && hull_mask(y, x) && (obstacle(y, x) || unseen(y, x)) && near(x, y))
+        grown(y, x) = 255, ++added;
+  if (added == 0) return;
+  // Growing must not close the room around anything room-sized: a corridor that runs
+  // around a block of rooms reaches their walls.
+  {
+    cv::Mat1b filled = grown.clone();
+    std::vector<std::vector<cv::Point>> outer;
+    cv::findContours(grown.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::drawContours(filled, outer, -1, 255, cv::FILLED);
+    const cv::Mat1b holes = filled & (255 - grown);
+    cv::Mat1i labels, stats;
+    cv::Mat1d centroids;
+    const int n = cv::connectedComponentsWithStats(holes, labels, stats, centroids, 4);
+    const double min_area = options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
+    for (int k = 1; k < n; ++k)
+      if (stats(k, cv::CC_STAT_AREA) * res * res >= min_area) return;
+  }
+  const Ring2 ring = Outline(grown, origin, res, options_.simplify_cells);
+  if (ring.empty()) return;
+  const double area = std::abs(SignedArea(ring));
+  if (area < room->area_m2) return;  // the outline lost more than it gained
+  room->polygon = ring;
+  room->area_m2 = area;
+  room->bbox = Eigen::AlignedBox2d();
+  for (const Vec2& v : ring) room->bbox.extend(v);
+  room->cuboid.min().head<2>() = room->bbox.min();
+  room->cuboid.max().head<2>() = room->bbox.max();
 }
 
 double ExploredAreaOutsideRoomsM2(const OccupancyGrid& grid, const std::vector<Room>& rooms) {

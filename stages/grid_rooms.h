@@ -54,6 +54,11 @@ struct GridRoomsOptions {
   // window's edge counts as open (it waits for a later scan or the final pass, which
   // looks at the whole grid). 0 = the whole grid every time.
   double window_m = 15.0;
+  // At the end, each room's outline is grown over the furniture that stands in it
+  // (wardrobes, shelves and desks against its walls, which the scans see as walls): the
+  // measured obstacles within this distance of it and the unseen space they enclose
+  // there, in no other room; not when that would enclose A_min or more. 0 = no growing.
+  double furniture_reach_m = 1.0;
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("enabled", enabled);
@@ -65,6 +70,7 @@ struct GridRoomsOptions {
     v("simplify_cells", simplify_cells);
     v("cell_m", cell_m);
     v("window_m", window_m);
+    v("furniture_reach_m", furniture_reach_m);
   }
   void Validate() const;           // throws std::invalid_argument naming the field
 };
@@ -85,6 +91,10 @@ class GridRoomDetector {
                         bool closed_only, const Eigen::AlignedBox2d& window_world) const;
   // The online window around `robot_world` (empty when window_m is 0).
   Eigen::AlignedBox2d WindowAround(const Vec2& robot_world) const;
+  // Grows `room` (polygon, area, box, cuboid) over the obstacles inside it (see
+  // furniture_reach_m), at the grid's cell; `known`: the rooms found before it.
+  void GrowOverFurniture(const OccupancyGrid& grid, const std::vector<Room>& known,
+                         Room* room) const;
 
  private:
   GridRoomsOptions options_;

@@ -170,5 +170,51 @@ TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {
   EXPECT_NEAR(ExploredAreaOutsideRoomsM2(g, {}), 40.0, 1.5);
 }
 
+// The two rooms of TwoRoomsGrid, with a 1.2 x 0.6 m wardrobe in the left room's corner
+// (x in [0, 1.2], y in [3.4, 4]) that reaches the high band: its faces are walls to the
+// scans, and its inside was never seen.
+OccupancyGrid TwoRoomsWithAWardrobe() {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {5.05, 0}, {5.05, 4}, {1.2, 4}, {1.2, 3.4}, {0, 3.4}}});
+  g.MarkExplored({{{5.05, 0}, {10.1, 0}, {10.1, 4}, {5.05, 4}}});
+  std::vector<Vec2> walls;
+  for (double t = 0; t <= 10.1; t += 0.02) walls.insert(walls.end(), {{t, 0}, {t, 4}});
+  for (double t = 0; t <= 4; t += 0.02) {
+    walls.insert(walls.end(), {{0, t}, {10.1, t}});
+    if (t < 1.5 || t > 2.4) walls.push_back({5.05, t});
+  }
+  for (double t = 0; t <= 1.2; t += 0.02) walls.push_back({t, 3.4});
+  for (double t = 3.4; t <= 4; t += 0.02) walls.push_back({1.2, t});
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  return g;
+}
+
+TEST(GridRoomsTest, ARoomIsGrownOverTheWardrobeInItsCornerAndNotIntoTheNextRoom) {
+  const OccupancyGrid g = TwoRoomsWithAWardrobe();
+  Room left;  // as its free space bounds it: the wardrobe's corner cut out
+  left.polygon = {{0.05, 0.05}, {5.0, 0.05}, {5.0, 3.95}, {1.15, 3.95}, {1.15, 3.35}, {0.05, 3.35}};
+  left.area_m2 = std::abs(SignedArea(left.polygon));
+  Room right;
+  right.polygon = {{5.1, 0.05}, {10.05, 0.05}, {10.05, 3.95}, {5.1, 3.95}};
+  right.area_m2 = std::abs(SignedArea(right.polygon));
+  const double before_m2 = left.area_m2;
+  Detector().GrowOverFurniture(g, {right}, &left);
+  EXPECT_TRUE(PointInRing(left.polygon, {0.6, 3.7})) << "the wardrobe's footprint";
+  // The whole room to its wall lines, the wardrobe's 0.72 m^2 with it.
+  EXPECT_GT(left.area_m2, before_m2 + 0.6);
+  EXPECT_NEAR(left.area_m2, 5.05 * 4.0, 0.4);
+  EXPECT_FALSE(PointInRing(left.polygon, {5.6, 2.0})) << "the next room, through the door";
+  EXPECT_LE(left.bbox.max().x(), 5.2);
+
+  // Off: the room keeps its outline.
+  GridRoomsOptions off;
+  off.furniture_reach_m = 0.0;
+  Room kept = right;
+  GridRoomDetector(off, RoomsOptions{}).GrowOverFurniture(g, {}, &kept);
+  EXPECT_EQ(kept.polygon, right.polygon);
+}
+
 }  // namespace
 }  // namespace roomex

@@ -36,7 +36,8 @@ sensor: scanner360
 # vectorize:
 
 # polygon: measurement polygon P_i and exploration polygon EP_i with its jump edges.
-#   corner_join_m, keep_unsegmented_points (true | false), min_jump_edge_m, min_area_m2
+#   corner_join_m, keep_unsegmented_points (true | false), min_jump_edge_m, min_area_m2,
+#   tile_m (0 = EP in one piece)
 # polygon:
 
 # grid: occupancy grid of the explored map for path planning.

@@ -8,7 +8,11 @@
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -53,13 +57,6 @@ double PointSegmentDistance(const Vec2& p, const Segment2& s) {
 }
 
 Vec2 ToVec(const K::Point_2& p) { return {CGAL::to_double(p.x()), CGAL::to_double(p.y())}; }
-
-Ring2 ToRing(const CgalPolygon& poly) {
-  Ring2 r;
-  r.reserve(poly.size());
-  for (auto it = poly.vertices_begin(); it != poly.vertices_end(); ++it) r.push_back(ToVec(*it));
-  return r;
-}
 
 // Real edges of all measurement polygons so far, hashed by the cells they cross so that
 // an edge of EP can be traced back to the edge it lies on.
@@ -126,6 +123,8 @@ void PolygonOptions::Validate() const {
   RequireOption(corner_join_m >= 0.0 && corner_join_m < 2.0, "polygon.corner_join_m", "must be in [0, 2)");
   RequireOption(min_jump_edge_m > 0.0, "polygon.min_jump_edge_m", "must be > 0");
   RequireOption(min_area_m2 > 0.0, "polygon.min_area_m2", "must be > 0");
+  RequireOption(tile_m == 0.0 || (tile_m >= 1.0 && tile_m <= 1000.0), "polygon.tile_m",
+                "must be 0 (one piece) or in [1, 1000]");
 }
 
 double SignedArea(const Ring2& ring) {
@@ -259,42 +258,179 @@ MeasurementPolygon BuildMeasurementPolygon(const RangeProfile& profile, const Se
   return mp;
 }
 
+namespace {
+// Bounds of one Add: a vertex farther out than this, or a polygon over more tiles, is
+// refused (a far outlier must not make the union allocate the plane).
+constexpr double kMaxCoordM = 1e6;
+constexpr long long kMaxTilesPerPolygon = 4096;
+
+enum Side { kWest = 0, kEast = 1, kSouth = 2, kNorth = 3 };
+
+struct Interval {
+  double lo, hi;
+};
+
+using TileKey = std::pair<std::int64_t, std::int64_t>;
+using KindedEdges = std::vector<std::pair<Segment2, EdgeKind>>;
+
+// EP ∩ one tile, with its boundary split into the edges off the tile's sides (EP's own
+// boundary) and the edges on them (EP's boundary only where the neighbour tile has
+// nothing on the other side).
+struct Tile {
+  CgalPolygonSet set;
+  std::vector<PolygonWithHoles2> regions;
+  double area_m2 = 0.0;
+  KindedEdges inner;
+  std::array<std::vector<Interval>, 4> sides;  // along y for west/east, along x for south/north
+};
+
+// Parts of the intervals `from` that `minus` does not cover.
+std::vector<Interval> Subtract(const std::vector<Interval>& from, std::vector<Interval> minus) {
+  std::sort(minus.begin(), minus.end(), [](const Interval& a, const Interval& b) { return a.lo < b.lo; });
+  std::vector<Interval> out;
+  for (const Interval& f : from) {
+    double cur = f.lo;
+    for (const Interval& m : minus) {
+      if (m.hi <= cur) continue;
+      if (m.lo >= f.hi) break;
+      if (m.lo > cur) out.push_back({cur, m.lo});
+      cur = std::max(cur, m.hi);
+      if (cur >= f.hi) break;
+    }
+    if (cur < f.hi) out.push_back({cur, f.hi});
+  }
+  return out;
+}
+}  // namespace
+
 struct ExplorationPolygon::Impl {
   PolygonOptions options;
-  CgalPolygonSet set;
   EdgeIndex real_edges;
-  // Cached boundary, rebuilt after every union.
-  std::vector<PolygonWithHoles2> regions;
-  std::vector<std::pair<Segment2, EdgeKind>> boundary;
+  std::map<TileKey, Tile> tiles;
+  // EP's boundary on the tile grid's lines: [0] the east side of tile k, [1] its north side.
+  std::map<TileKey, std::array<KindedEdges, 2>> seams;
   double area_m2 = 0.0;
 
-  void Refresh() {
-    regions.clear();
-    boundary.clear();
-    area_m2 = 0.0;
+  bool tiled() const { return options.tile_m > 0.0; }
+  double T() const { return options.tile_m; }
+  std::int64_t Index(double v) const { return static_cast<std::int64_t>(std::floor(v / T())); }
+  CgalPolygon Square(const TileKey& k) const {
+    const double x0 = k.first * T(), y0 = k.second * T(), x1 = x0 + T(), y1 = y0 + T();
+    CgalPolygon sq;
+    sq.push_back(K::Point_2(x0, y0));
+    sq.push_back(K::Point_2(x1, y0));
+    sq.push_back(K::Point_2(x1, y1));
+    sq.push_back(K::Point_2(x0, y1));
+    return sq;
+  }
+
+  // Rebuilds a tile's regions, area and boundary edges from its CGAL set. A vertex on a
+  // tile line gets the line's coordinate and the exact value of the other one rounded, so
+  // that the tiles on both sides of the line agree on it to the bit.
+  void RefreshTile(const TileKey& k, Tile* t) {
+    area_m2 -= t->area_m2;
+    t->area_m2 = 0.0;
+    t->regions.clear();
+    t->inner.clear();
+    for (auto& side : t->sides) side.clear();
+    const double x0 = k.first * T(), y0 = k.second * T(), x1 = x0 + T(), y1 = y0 + T();
+    const K::FT fx0(x0), fx1(x1), fy0(y0), fy1(y1);
+    auto ring_of = [&](const CgalPolygon& poly) {
+      Ring2 ring;
+      std::vector<unsigned> on;
+      ring.reserve(poly.size());
+      for (auto it = poly.vertices_begin(); it != poly.vertices_end(); ++it) {
+        unsigned m = 0;
+        if (tiled()) {
+          if (it->x() == fx0) m |= 1u << kWest;
+          if (it->x() == fx1) m |= 1u << kEast;
+          if (it->y() == fy0) m |= 1u << kSouth;
+          if (it->y() == fy1) m |= 1u << kNorth;
+        }
+        Vec2 v = ToVec(*it);
+        if (m != 0) {
+          v = {m & (1u << kWest)    ? x0
+               : m & (1u << kEast)  ? x1
+                                    : CGAL::to_double(CGAL::exact(it->x())),
+               m & (1u << kSouth)   ? y0
+               : m & (1u << kNorth) ? y1
+                                    : CGAL::to_double(CGAL::exact(it->y()))};
+        }
+        ring.push_back(v);
+        on.push_back(m);
+      }
+      const std::size_t n = ring.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec2& a = ring[i];
+        const Vec2& b = ring[(i + 1) % n];
+        const unsigned common = on[i] & on[(i + 1) % n];
+        if (common != 0) {
+          const int side = common & (1u << kWest)    ? kWest
+                           : common & (1u << kEast)  ? kEast
+                           : common & (1u << kSouth) ? kSouth
+                                                     : kNorth;
+          const bool along_y = side == kWest || side == kEast;
+          const double u = along_y ? a.y() : a.x(), w = along_y ? b.y() : b.x();
+          t->sides[side].push_back({std::min(u, w), std::max(u, w)});
+        } else {
+          t->inner.push_back({{a, b}, real_edges.Covers(a, b) ? EdgeKind::kReal : EdgeKind::kJump});
+        }
+      }
+      return ring;
+    };
     std::vector<CgalPolygonWithHoles> pwhs;
-    set.polygons_with_holes(std::back_inserter(pwhs));
+    t->set.polygons_with_holes(std::back_inserter(pwhs));
     for (const auto& pwh : pwhs) {
       PolygonWithHoles2 r;
-      r.outer = ToRing(pwh.outer_boundary());
-      area_m2 += CGAL::to_double(pwh.outer_boundary().area());
+      r.outer = ring_of(pwh.outer_boundary());
+      t->area_m2 += CGAL::to_double(pwh.outer_boundary().area());
       for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) {
-        r.holes.push_back(ToRing(*h));
-        area_m2 += CGAL::to_double(h->area());  // negative: holes are clockwise
+        r.holes.push_back(ring_of(*h));
+        t->area_m2 += CGAL::to_double(h->area());  // negative: holes are clockwise
       }
-      regions.push_back(std::move(r));
+      t->regions.push_back(std::move(r));
     }
-    for (const auto& r : regions) {
-      AddRing(r.outer);
-      for (const auto& h : r.holes) AddRing(h);
-    }
+    area_m2 += t->area_m2;
   }
-  void AddRing(const Ring2& ring) {
-    for (std::size_t i = 0; i < ring.size(); ++i) {
-      const Vec2& a = ring[i];
-      const Vec2& b = ring[(i + 1) % ring.size()];
-      boundary.push_back({{a, b}, real_edges.Covers(a, b) ? EdgeKind::kReal : EdgeKind::kJump});
+
+  const std::vector<Interval>& SideOf(const TileKey& k, Side side) const {
+    static const std::vector<Interval> kNone;
+    const auto it = tiles.find(k);
+    return it == tiles.end() ? kNone : it->second.sides[side];
+  }
+
+  // EP's boundary on the line between tile k and its east (axis 0) or north (axis 1)
+  // neighbour: where exactly one of the two has edges on it. Directed with EP on the left.
+  void RefreshSeam(const TileKey& k, int axis) {
+    const TileKey n = axis == 0 ? TileKey{k.first + 1, k.second} : TileKey{k.first, k.second + 1};
+    const auto& mine = SideOf(k, axis == 0 ? kEast : kNorth);
+    const auto& theirs = SideOf(n, axis == 0 ? kWest : kSouth);
+    const double line = (axis == 0 ? k.first + 1 : k.second + 1) * T();
+    KindedEdges out;
+    auto emit = [&](const Interval& iv, bool increasing) {
+      if (iv.hi - iv.lo <= 1e-9) return;
+      auto at = [&](double u) { return axis == 0 ? Vec2(line, u) : Vec2(u, line); };
+      const Vec2 a = at(increasing ? iv.lo : iv.hi), b = at(increasing ? iv.hi : iv.lo);
+      out.push_back({{a, b}, real_edges.Covers(a, b) ? EdgeKind::kReal : EdgeKind::kJump});
+    };
+    // Tile k lies west (south) of the line: its edges on it run north (west).
+    for (const Interval& iv : Subtract(mine, theirs)) emit(iv, axis == 0);
+    for (const Interval& iv : Subtract(theirs, mine)) emit(iv, axis != 0);
+    if (out.empty()) {
+      const auto it = seams.find(k);
+      if (it != seams.end()) it->second[axis].clear();
+      return;
     }
+    seams[k][axis] = std::move(out);
+  }
+
+  template <typename F>
+  void ForEachBoundaryEdge(F&& f) const {
+    for (const auto& [key, t] : tiles)
+      for (const auto& e : t.inner) f(e);
+    for (const auto& [key, s] : seams)
+      for (const auto& side : s)
+        for (const auto& e : side) f(e);
   }
 };
 
@@ -317,88 +453,209 @@ StageStatus ExplorationPolygon::Add(const MeasurementPolygon& p, std::string* er
     if (error) *error = "measurement polygon rejected: one edge kind per vertex expected";
     return StageStatus::kInvalidInput;
   }
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : p.vertices) {
+    if (!(std::abs(v.x()) <= kMaxCoordM && std::abs(v.y()) <= kMaxCoordM)) {
+      std::ostringstream m;
+      m << "measurement polygon rejected: vertex (" << v.x() << ", " << v.y()
+        << ") lies farther than " << kMaxCoordM << " m from the origin";
+      if (error) *error = m.str();
+      return StageStatus::kInvalidInput;
+    }
+    box.extend(v);
+  }
+  Impl& im = *impl_;
+  TileKey lo{0, 0}, hi{0, 0};
+  if (im.tiled()) {
+    lo = {im.Index(box.min().x()), im.Index(box.min().y())};
+    hi = {im.Index(box.max().x()), im.Index(box.max().y())};
+    const long long count = (hi.first - lo.first + 1) * (hi.second - lo.second + 1);
+    if (count > kMaxTilesPerPolygon) {
+      std::ostringstream m;
+      m << "measurement polygon rejected: it spans " << box.sizes().x() << " m x "
+        << box.sizes().y() << " m, " << count << " tiles of polygon.tile_m = " << im.T()
+        << " m (at most " << kMaxTilesPerPolygon << ")";
+      if (error) *error = m.str();
+      return StageStatus::kInvalidInput;
+    }
+  }
   CgalPolygon poly;
   for (const Vec2& v : p.vertices) poly.push_back(K::Point_2(v.x(), v.y()));
   if (poly.orientation() == CGAL::CLOCKWISE) poly.reverse_orientation();
-  impl_->set.join(poly);
-  for (const Segment2& e : p.RealEdges()) impl_->real_edges.Add(e);
-  impl_->Refresh();
+  for (const Segment2& e : p.RealEdges()) im.real_edges.Add(e);
+
+  std::vector<TileKey> touched;
+  if (lo == hi) {
+    im.tiles[lo].set.join(poly);  // within one tile (or untiled): no cut needed
+    touched.push_back(lo);
+  } else {
+    for (std::int64_t i = lo.first; i <= hi.first; ++i)
+      for (std::int64_t j = lo.second; j <= hi.second; ++j) {
+        const TileKey k{i, j};
+        CgalPolygonSet piece(im.Square(k));
+        piece.intersection(poly);
+        if (piece.is_empty()) continue;
+        im.tiles[k].set.join(piece);
+        touched.push_back(k);
+      }
+  }
+  for (const TileKey& k : touched) im.RefreshTile(k, &im.tiles[k]);
+  if (im.tiled()) {
+    std::set<std::pair<TileKey, int>> seams;
+    for (const TileKey& k : touched) {
+      seams.insert({k, 0});
+      seams.insert({k, 1});
+      seams.insert({{k.first - 1, k.second}, 0});
+      seams.insert({{k.first, k.second - 1}, 1});
+    }
+    for (const auto& [k, axis] : seams) im.RefreshSeam(k, axis);
+  }
   return StageStatus::kOk;
 }
 
-bool ExplorationPolygon::empty() const { return impl_->regions.empty(); }
+bool ExplorationPolygon::empty() const {
+  for (const auto& [key, t] : impl_->tiles)
+    if (!t.regions.empty()) return false;
+  return true;
+}
 double ExplorationPolygon::AreaM2() const { return impl_->area_m2; }
-std::vector<PolygonWithHoles2> ExplorationPolygon::Regions() const { return impl_->regions; }
+std::vector<PolygonWithHoles2> ExplorationPolygon::Regions() const {
+  std::vector<PolygonWithHoles2> out;
+  for (const auto& [key, t] : impl_->tiles) out.insert(out.end(), t.regions.begin(), t.regions.end());
+  return out;
+}
 std::vector<std::pair<Segment2, EdgeKind>> ExplorationPolygon::BoundaryEdges() const {
-  return impl_->boundary;
+  KindedEdges out;
+  impl_->ForEachBoundaryEdge([&](const auto& e) { out.push_back(e); });
+  return out;
 }
 int ExplorationPolygon::num_real_edges() const { return impl_->real_edges.size(); }
 
 bool ExplorationPolygon::Contains(const Vec2& p) const {
-  return impl_->set.oriented_side(K::Point_2(p.x(), p.y())) == CGAL::ON_POSITIVE_SIDE;
+  const Impl& im = *impl_;
+  const K::Point_2 q(p.x(), p.y());
+  if (!im.tiled()) {
+    const auto it = im.tiles.find({0, 0});
+    return it != im.tiles.end() && it->second.set.oriented_side(q) == CGAL::ON_POSITIVE_SIDE;
+  }
+  // p may lie on tile lines: ask every tile whose closed square holds it.
+  const std::int64_t i = im.Index(p.x()), j = im.Index(p.y());
+  int on_boundary = 0;
+  for (std::int64_t di = -1; di <= 0; ++di)
+    for (std::int64_t dj = -1; dj <= 0; ++dj) {
+      const TileKey k{i + di, j + dj};
+      const double x0 = k.first * im.T(), y0 = k.second * im.T();
+      if (p.x() < x0 || p.x() > x0 + im.T() || p.y() < y0 || p.y() > y0 + im.T()) continue;
+      const auto it = im.tiles.find(k);
+      if (it == im.tiles.end()) continue;
+      const CGAL::Oriented_side side = it->second.set.oriented_side(q);
+      if (side == CGAL::ON_POSITIVE_SIDE) return true;
+      if (side == CGAL::ON_ORIENTED_BOUNDARY) ++on_boundary;
+    }
+  if (on_boundary < 2) return false;
+  // On a tile line, on the edge of two pieces: inside EP unless EP's boundary runs there.
+  for (std::int64_t di = -1; di <= 0; ++di)
+    for (std::int64_t dj = -1; dj <= 0; ++dj) {
+      const auto it = im.seams.find({i + di, j + dj});
+      if (it == im.seams.end()) continue;
+      for (const auto& side : it->second)
+        for (const auto& e : side)
+          if (PointSegmentDistance(p, e.first) <= 1e-12) return false;
+    }
+  return true;
 }
 
 double ExplorationPolygon::IntersectionAreaM2(const Ring2& ring) const {
   if (!CheckRing(ring, 1e-9).ok()) return 0.0;
+  const Impl& im = *impl_;
   CgalPolygon poly;
-  for (const Vec2& v : ring) poly.push_back(K::Point_2(v.x(), v.y()));
-  if (poly.orientation() == CGAL::CLOCKWISE) poly.reverse_orientation();
-  CgalPolygonSet s = impl_->set;
-  s.intersection(poly);
-  std::vector<CgalPolygonWithHoles> pwhs;
-  s.polygons_with_holes(std::back_inserter(pwhs));
-  double area = 0.0;
-  for (const auto& pwh : pwhs) {
-    area += CGAL::to_double(pwh.outer_boundary().area());
-    for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) area += CGAL::to_double(h->area());
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : ring) {
+    poly.push_back(K::Point_2(v.x(), v.y()));
+    box.extend(v);
   }
+  if (poly.orientation() == CGAL::CLOCKWISE) poly.reverse_orientation();
+  double area = 0.0;
+  auto add = [&](const Tile& t) {
+    CgalPolygonSet s = t.set;
+    s.intersection(poly);
+    std::vector<CgalPolygonWithHoles> pwhs;
+    s.polygons_with_holes(std::back_inserter(pwhs));
+    for (const auto& pwh : pwhs) {
+      area += CGAL::to_double(pwh.outer_boundary().area());
+      for (auto h = pwh.holes_begin(); h != pwh.holes_end(); ++h) area += CGAL::to_double(h->area());
+    }
+  };
+  if (!im.tiled()) {
+    for (const auto& [key, t] : im.tiles) add(t);
+    return area;
+  }
+  const TileKey lo{im.Index(box.min().x()), im.Index(box.min().y())};
+  const TileKey hi{im.Index(box.max().x()), im.Index(box.max().y())};
+  for (auto it = im.tiles.lower_bound({lo.first, lo.second});
+       it != im.tiles.end() && it->first.first <= hi.first; ++it)
+    if (it->first.second >= lo.second && it->first.second <= hi.second) add(it->second);
   return area;
 }
 
-std::vector<JumpEdge> ExplorationPolygon::JumpEdges() const {
-  std::vector<JumpEdge> out;
-  auto collect_ring = [&](const Ring2& ring) {
-    const std::size_t n = ring.size();
-    std::vector<char> jump(n);
-    for (std::size_t i = 0; i < n; ++i)
-      jump[i] = !impl_->real_edges.Covers(ring[i], ring[(i + 1) % n]);
-    // Start after a real edge (or a bend) so merged chains do not straddle index 0.
-    auto collinear = [&](std::size_t i, std::size_t j) {  // edge i then edge j
-      const Vec2 u = ring[(i + 1) % n] - ring[i];
-      const Vec2 v = ring[(j + 1) % n] - ring[j];
-      return std::abs(Cross(u, v)) <= 1e-3 * u.norm() * v.norm() && u.dot(v) > 0;
-    };
-    std::size_t start = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t prev = (i + n - 1) % n;
-      if (!jump[i] || !jump[prev] || !collinear(prev, i)) {
-        start = i;
-        break;
-      }
-    }
-    for (std::size_t c = 0; c < n;) {
-      const std::size_t i = (start + c) % n;
-      if (!jump[i]) {
-        ++c;
-        continue;
-      }
-      Vec2 a = ring[i], b = ring[(i + 1) % n];
-      std::size_t last = i;
-      ++c;
-      while (c < n) {
-        const std::size_t j = (start + c) % n;
-        if (!jump[j] || !collinear(last, j)) break;
-        b = ring[(j + 1) % n];
-        last = j;
-        ++c;
-      }
-      if ((b - a).norm() >= impl_->options.min_jump_edge_m) out.push_back({{a, b}});
-    }
-  };
-  for (const auto& r : impl_->regions) {
-    collect_ring(r.outer);
-    for (const auto& h : r.holes) collect_ring(h);
+namespace {
+struct PointHash {
+  std::size_t operator()(const Vec2& p) const {
+    return std::hash<double>()(p.x()) * 1000003u ^ std::hash<double>()(p.y());
   }
+};
+struct PointEqual {
+  bool operator()(const Vec2& a, const Vec2& b) const { return a.x() == b.x() && a.y() == b.y(); }
+};
+}  // namespace
+
+std::vector<JumpEdge> ExplorationPolygon::JumpEdges() const {
+  // Jump pieces of the boundary, chained where one ends at the next's start and runs on
+  // in the same direction: an edge cut by tile lines or by a collinear vertex is one edge.
+  std::vector<Segment2> pieces;
+  impl_->ForEachBoundaryEdge([&](const std::pair<Segment2, EdgeKind>& e) {
+    if (e.second == EdgeKind::kJump) pieces.push_back(e.first);
+  });
+  std::unordered_map<Vec2, std::vector<int>, PointHash, PointEqual> starting_at;
+  for (std::size_t i = 0; i < pieces.size(); ++i) starting_at[pieces[i].a].push_back(static_cast<int>(i));
+  auto collinear = [&](int i, int j) {  // piece i, then piece j
+    const Vec2 u = pieces[i].b - pieces[i].a;
+    const Vec2 v = pieces[j].b - pieces[j].a;
+    return std::abs(Cross(u, v)) <= 1e-3 * u.norm() * v.norm() && u.dot(v) > 0;
+  };
+  std::vector<char> continues(pieces.size(), 0);  // some piece runs on into it
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const auto it = starting_at.find(pieces[i].b);
+    if (it == starting_at.end()) continue;
+    for (int j : it->second)
+      if (j != static_cast<int>(i) && collinear(static_cast<int>(i), j)) continues[j] = 1;
+  }
+  std::vector<char> used(pieces.size(), 0);
+  std::vector<JumpEdge> out;
+  auto chain_from = [&](int first) {
+    used[first] = 1;
+    const Vec2 a = pieces[first].a;
+    int last = first;
+    for (;;) {
+      const auto it = starting_at.find(pieces[last].b);
+      int next = -1;
+      if (it != starting_at.end())
+        for (int j : it->second)
+          if (!used[j] && collinear(last, j)) {
+            next = j;
+            break;
+          }
+      if (next < 0) break;
+      used[next] = 1;
+      last = next;
+    }
+    const Vec2 b = pieces[last].b;
+    if ((b - a).norm() >= impl_->options.min_jump_edge_m) out.push_back({{a, b}});
+  };
+  for (std::size_t i = 0; i < pieces.size(); ++i)
+    if (!used[i] && !continues[i]) chain_from(static_cast<int>(i));
+  for (std::size_t i = 0; i < pieces.size(); ++i)  // what is left lies on a closed chain
+    if (!used[i]) chain_from(static_cast<int>(i));
   return out;
 }
 

@@ -29,6 +29,10 @@ struct PolygonOptions {
   bool keep_unsegmented_points = true;  // see README: never claim space behind a return
   double min_jump_edge_m = 0.6;      // Δr: shorter jump edges of EP are dropped
   double min_area_m2 = 1e-4;         // smaller polygons are degenerate
+  // EP is kept as pieces cut along a square grid of this side, so that adding P_i costs
+  // what P_i touches, not what the building holds; 0 keeps EP in one piece. The jump
+  // edges, area and boundary are those of the whole EP either way.
+  double tile_m = 8.0;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -37,6 +41,7 @@ struct PolygonOptions {
     v("keep_unsegmented_points", keep_unsegmented_points);
     v("min_jump_edge_m", min_jump_edge_m);
     v("min_area_m2", min_area_m2);
+    v("tile_m", tile_m);
   }
   void Validate() const;
 };
@@ -72,12 +77,15 @@ class ExplorationPolygon {
   ExplorationPolygon(ExplorationPolygon&&) noexcept;
   ExplorationPolygon& operator=(ExplorationPolygon&&) noexcept;
 
-  // EP <- EP ∪ P. Refuses (kInvalidInput, with `error`) a polygon that fails CheckRing;
-  // EP is then unchanged.
+  // EP <- EP ∪ P. Refuses (kInvalidInput, with `error`) a polygon that fails CheckRing,
+  // lies farther than 10^6 m from the origin or spans more than 4,096 tiles; EP is then
+  // unchanged.
   StageStatus Add(const MeasurementPolygon& p, std::string* error = nullptr);
   // Union with a plain region whose edges are all real (tests, fixtures).
   bool empty() const;
   double AreaM2() const;
+  // EP's regions, cut along the tile grid (tile_m): pieces that share tile edges. Drawn
+  // with a nonzero fill they show EP; its boundary is BoundaryEdges().
   std::vector<PolygonWithHoles2> Regions() const;
   // Jump edges of EP at least min_jump_edge_m long (collinear pieces merged).
   std::vector<JumpEdge> JumpEdges() const;

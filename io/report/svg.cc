@@ -71,13 +71,17 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
          << b.sizes().x() * scale << "\" height=\"" << b.sizes().y() * scale << "\"/>\n";
     os << "</g>\n";
   }
-  os << "<g fill=\"#3b6fd8\" fill-opacity=\"0.35\" fill-rule=\"evenodd\" stroke=\"none\">\n";
-  for (const auto& r : f.explored) {
-    std::string d = c.Path(r.outer);
-    for (const auto& h : r.holes) d += c.Path(h);
-    os << "<path d=\"" << d << "\"/>\n";
+  // EP comes in pieces cut along tile lines: one path, nonzero fill (holes run clockwise),
+  // so that the seams between pieces do not show.
+  {
+    std::string d;
+    for (const auto& r : f.explored) {
+      d += c.Path(r.outer);
+      for (const auto& h : r.holes) d += c.Path(h);
+    }
+    os << "<path d=\"" << d << "\" fill=\"#3b6fd8\" fill-opacity=\"0.35\" fill-rule=\"nonzero\" "
+       << "stroke=\"none\"/>\n";
   }
-  os << "</g>\n";
   // Rooms like the paper's Fig. 4: a colour each (golden-angle hues), id at the centroid.
   for (std::size_t i = 0; i < f.rooms.size(); ++i) {
     const Room& r = f.rooms[i];

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "tests/stages/synthetic.h"
 
@@ -171,6 +172,99 @@ TEST(PolygonTest, RejectsDegenerateAndSelfIntersectingPolygons) {
     EXPECT_NE(error.find("rejected"), std::string::npos);
     EXPECT_NEAR(ep.AreaM2(), 1.0, 1e-12) << "EP unchanged after a rejected polygon";
   }
+}
+
+// A star-shaped polygon around `c` with random radii and edge kinds (a scan's P_i).
+MeasurementPolygon RandomStar(std::mt19937* rng, const Vec2& c, int n) {
+  std::uniform_real_distribution<double> radius(1.0, 6.0), coin(0.0, 1.0);
+  MeasurementPolygon p;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / n;
+    p.vertices.push_back(c + radius(*rng) * Vec2(std::cos(a), std::sin(a)));
+    p.kinds.push_back(coin(*rng) < 0.6 ? EdgeKind::kReal : EdgeKind::kJump);
+  }
+  return p;
+}
+
+double Length(const std::vector<std::pair<Segment2, EdgeKind>>& edges, EdgeKind kind) {
+  double l = 0.0;
+  for (const auto& e : edges)
+    if (e.second == kind) l += e.first.length();
+  return l;
+}
+
+TEST(PolygonTest, CuttingEpIntoTilesChangesNeitherItsJumpEdgesNorItsAreaNorItsBoundary) {
+  PolygonOptions whole;
+  whole.tile_m = 0.0;
+  for (const double tile_m : {1.0, 2.5, 8.0}) {
+    PolygonOptions cut;
+    cut.tile_m = tile_m;
+    ExplorationPolygon a{whole}, b{cut};
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> step(-3.0, 3.0);
+    Vec2 at(0.3, -0.2);
+    // A walk of scans, and an axis-aligned room whose real walls lie on tile lines.
+    MeasurementPolygon room = Square(-4, -4, 8);
+    room.kinds = {EdgeKind::kReal, EdgeKind::kJump, EdgeKind::kReal, EdgeKind::kReal};
+    ASSERT_EQ(a.Add(room), StageStatus::kOk);
+    ASSERT_EQ(b.Add(room), StageStatus::kOk);
+    for (int i = 0; i < 25; ++i) {
+      at += Vec2(step(rng), step(rng));
+      const MeasurementPolygon p = RandomStar(&rng, at, 40);
+      ASSERT_EQ(a.Add(p), StageStatus::kOk);
+      ASSERT_EQ(b.Add(p), StageStatus::kOk);
+    }
+    SCOPED_TRACE("tile_m " + std::to_string(tile_m));
+    EXPECT_NEAR(b.AreaM2(), a.AreaM2(), 1e-6 * a.AreaM2());
+    EXPECT_GT(b.Regions().size(), a.Regions().size()) << "EP is cut into pieces";
+    const auto ea = a.BoundaryEdges(), eb = b.BoundaryEdges();
+    EXPECT_NEAR(Length(eb, EdgeKind::kReal), Length(ea, EdgeKind::kReal), 1e-6);
+    EXPECT_NEAR(Length(eb, EdgeKind::kJump), Length(ea, EdgeKind::kJump), 1e-6);
+    const auto ja = a.JumpEdges(), jb = b.JumpEdges();
+    ASSERT_FALSE(ja.empty());
+    ASSERT_EQ(jb.size(), ja.size()) << "whole:\n" << Dump(ja) << "tiled:\n" << Dump(jb);
+    for (const JumpEdge& e : ja) {
+      bool found = false;
+      for (const JumpEdge& f : jb)
+        found |= (e.seg.a - f.seg.a).norm() < 1e-6 && (e.seg.b - f.seg.b).norm() < 1e-6;
+      EXPECT_TRUE(found) << "jump edge missing from the tiled EP:\n" << Dump({e});
+    }
+    std::uniform_real_distribution<double> coord(-20.0, 20.0);
+    int inside = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const Vec2 q(coord(rng), coord(rng));
+      inside += a.Contains(q);
+      ASSERT_EQ(b.Contains(q), a.Contains(q)) << q.transpose();
+    }
+    EXPECT_GT(inside, 100);
+    // Points on the tile lines, where the pieces meet.
+    int on_lines_inside = 0;
+    for (int k = -2; k <= 2; ++k)
+      for (double u = -10.0; u <= 10.0; u += 0.37) {
+        for (const Vec2& q : {Vec2(k * tile_m, u), Vec2(u, k * tile_m)}) {
+          on_lines_inside += a.Contains(q);
+          ASSERT_EQ(b.Contains(q), a.Contains(q)) << q.transpose();
+        }
+      }
+    EXPECT_GT(on_lines_inside, 10);
+    const Ring2 box = {{-3, -3}, {5, -3}, {5, 5}, {-3, 5}};
+    EXPECT_NEAR(b.IntersectionAreaM2(box), a.IntersectionAreaM2(box), 1e-6);
+  }
+}
+
+TEST(PolygonTest, APolygonFarOutOrOverTooManyTilesIsRefusedAndEpKeepsWhatItHad) {
+  ExplorationPolygon ep{PolygonOptions{}};  // tiles of 8 m
+  ASSERT_EQ(ep.Add(Square(0, 0, 2)), StageStatus::kOk);
+  std::string error;
+  EXPECT_EQ(ep.Add(Square(3e6, 0, 1), &error), StageStatus::kInvalidInput);
+  EXPECT_NE(error.find("farther than"), std::string::npos) << error;
+  EXPECT_EQ(ep.Add(Square(-300, -300, 600), &error), StageStatus::kInvalidInput);
+  EXPECT_NE(error.find("tiles"), std::string::npos) << error;
+  EXPECT_NEAR(ep.AreaM2(), 4.0, 1e-12);
+  EXPECT_EQ(ep.Regions().size(), 1u);
+  PolygonOptions tiny;
+  tiny.tile_m = 0.01;
+  EXPECT_THROW(tiny.Validate(), std::exception);
 }
 
 }  // namespace

@@ -7,14 +7,37 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 
 namespace roomex {
 namespace {
-bool Near(const Vec2& p, const std::vector<Vec2>& places, double r) {
-  for (const Vec2& q : places)
-    if ((p - q).norm() < r) return true;
-  return false;
-}
+// Places (past scans, failed goals) hashed in cells of the radius asked about, so that
+// "is p within r of one of them" looks at nine cells instead of every scan so far.
+class Places {
+ public:
+  Places(const std::vector<Vec2>& places, double r) : r_(r), cell_(std::max(r, 0.05)) {
+    if (r_ <= 0.0) return;
+    for (const Vec2& q : places) cells_[Key(Index(q.x()), Index(q.y()))].push_back(q);
+  }
+  bool Near(const Vec2& p) const {
+    if (r_ <= 0.0 || cells_.empty()) return false;
+    const std::int64_t ix = Index(p.x()), iy = Index(p.y());
+    for (std::int64_t dy = -1; dy <= 1; ++dy)
+      for (std::int64_t dx = -1; dx <= 1; ++dx) {
+        const auto it = cells_.find(Key(ix + dx, iy + dy));
+        if (it == cells_.end()) continue;
+        for (const Vec2& q : it->second)
+          if ((p - q).norm() < r_) return true;
+      }
+    return false;
+  }
+
+ private:
+  std::int64_t Index(double v) const { return static_cast<std::int64_t>(std::floor(v / cell_)); }
+  static std::int64_t Key(std::int64_t ix, std::int64_t iy) { return (ix << 32) ^ (iy & 0xffffffff); }
+  double r_, cell_;
+  std::unordered_map<std::int64_t, std::vector<Vec2>> cells_;
+};
 // Every cell on the way from `a` to `b` is explored and not occupied.
 bool SeesThrough(const OccupancyGrid& g, const Vec2& a, const Vec2& b) {
   const int steps = static_cast<int>(std::ceil((b - a).norm() / (0.5 * g.resolution_m()))) + 1;
@@ -86,8 +109,8 @@ struct Nbv2d::Context {
   const std::vector<JumpEdge>& jump_edges;
   const OccupancyGrid& grid;
   const DistanceField& distances;
-  const std::vector<Vec2>& visited;
-  const std::vector<Vec2>& failed;
+  Places visited;
+  Places failed;
   std::vector<char> open;
   double k1 = 0.0, k2 = 0.0;
 };
@@ -149,7 +172,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         const Vec2 p = grid.ToWorld(n);
         const double dd = (p - spot).norm();
         if (dd > options_.fallback_radius_m || dd >= best) continue;
-        if (Near(p, ctx.visited, options_.visited_radius_m)) continue;
+        if (ctx.visited.Near(p)) continue;
         if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
         bool exact = true;
         const double path = path_to(p, &exact);
@@ -164,9 +187,9 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
       c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
   }
   if (c.status == Candidate::Status::kOk) {
-    if (Near(c.position_world, ctx.failed, options_.visited_radius_m))
+    if (ctx.failed.Near(c.position_world))
       c.status = Candidate::Status::kUnreachable;
-    else if (Near(c.position_world, ctx.visited, options_.visited_radius_m))
+    else if (ctx.visited.Near(c.position_world))
       c.status = Candidate::Status::kVisited;
   }
   if (c.status != Candidate::Status::kOk) {
@@ -188,7 +211,14 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
                        const std::vector<Vec2>& failed) const {
   Nbv2dResult out;
   const int n = static_cast<int>(jump_edges.size());
-  Context ctx{jump_edges, grid, distances, visited, failed, std::vector<char>(n), 0.0, 0.0};
+  Context ctx{jump_edges,
+              grid,
+              distances,
+              Places(visited, options_.visited_radius_m),
+              Places(failed, options_.visited_radius_m),
+              std::vector<char>(n),
+              0.0,
+              0.0};
   // Closed jump edges are no frontier: they get no candidate and do not count in N.
   int num_open = 0;
   for (int j = 0; j < n; ++j) {

@@ -10,11 +10,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include <unistd.h>
 
 #include "sim/ground_truth.h"
 #include "sim/robot.h"
@@ -33,6 +36,10 @@ constexpr double kWallH = 2.5;     // its walls, above the floor
 std::string TempPath(const std::string& file) {
   std::string dir = ::testing::TempDir();
   if (!dir.empty() && dir.back() != '/') dir += '/';
+  // Per process: ctest runs each case in its own process, two at a time, and a case must
+  // not read the file while another one rewrites it.
+  dir += "roomex_octomap_test_" + std::to_string(::getpid()) + "/";
+  std::filesystem::create_directories(dir);
   return dir + "roomex_octomap_test_" + file;
 }
 

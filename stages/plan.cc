@@ -240,7 +240,9 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
       double step = kCost[d] * res;
       if (!Passable(g, n, options_)) {
-        if (!Squeezable(n)) continue;
+        if (!(squeeze_clearance_m_ > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
+              g.DistanceToObstacleM(n) >= squeeze_clearance_m_))
+          continue;
         step *= options_.squeeze_cost;
       }
       const std::size_t ni = g.Index(n);
@@ -262,49 +264,6 @@ double DistanceField::DistanceM(const Vec2& p) const {
   return dist_m_[idx];
 }
 
-bool DistanceField::Squeezable(const CellIndex& n) const {
-  const OccupancyGrid& g = *grid_;
-  return squeeze_clearance_m_ > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
-         g.DistanceToObstacleM(n) >= squeeze_clearance_m_;
-}
-
-DistanceField::Reach DistanceField::ReachOf(std::size_t idx) const {
-  const OccupancyGrid& g = *grid_;
-  if (dist_m_[idx] < kInfF) return Reach::kYes;  // the search has got there already
-  if (reach_.empty()) reach_.assign(dist_m_.size(), kUnknownReach);
-  if (reach_[idx] != kUnknownReach) return reach_[idx] == kReachable ? Reach::kYes : Reach::kNo;
-  const int w = g.width();
-  auto enterable = [&](const CellIndex& n) { return Passable(g, n, options_) || Squeezable(n); };
-  const CellIndex c0{static_cast<int>(idx % w), static_cast<int>(idx / w)};
-  if (!enterable(c0)) return Reach::kNo;  // no path enters it
-  // Flood p's component over the cells a path may enter, up to kMaxFloodCells: it meets
-  // a cell the search has reached (reachable), one flooded before, or runs out (a pocket).
-  std::vector<std::size_t> flooded{idx};
-  reach_[idx] = kFlooding;
-  std::uint8_t answer = kUnreachable;
-  for (std::size_t head = 0; head < flooded.size() && answer == kUnreachable; ++head) {
-    const CellIndex c{static_cast<int>(flooded[head] % w), static_cast<int>(flooded[head] / w)};
-    for (int d = 0; d < 8; ++d) {
-      const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
-      if (!g.Inside(n)) continue;
-      const std::size_t ni = g.Index(n);
-      if (reach_[ni] == kFlooding || !enterable(n)) continue;
-      if (dist_m_[ni] < kInfF || reach_[ni] == kReachable) {
-        answer = kReachable;
-        break;
-      }
-      if (flooded.size() >= kMaxFloodCells) {
-        answer = kUnknownReach;
-        break;
-      }
-      reach_[ni] = kFlooding;
-      flooded.push_back(ni);
-    }
-  }
-  for (std::size_t f : flooded) reach_[f] = answer;
-  return answer == kReachable ? Reach::kYes : answer == kUnreachable ? Reach::kNo : Reach::kUnknown;
-}
-
 double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
   *exact = true;
   const CellIndex c = grid_->ToCell(p);
@@ -312,20 +271,9 @@ double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exac
   const std::size_t idx = grid_->Index(c);
   Settle(idx, within_m);
   if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];
-  // Not reached within within_m: p is farther, or in a pocket no path enters (behind
-  // furniture, past a gap narrower than the robot). A bound is given only for a cell
-  // known to be reachable, so that the caller's choice among spots is the exact one.
-  switch (ReachOf(idx)) {
-    case Reach::kYes:
-      *exact = false;  // every open cell is at least open_.front() from the start, so is p
-      return open_.front().first;
-    case Reach::kNo:
-      return std::numeric_limits<double>::infinity();
-    case Reach::kUnknown:
-      break;
-  }
-  Settle(idx, std::numeric_limits<double>::infinity());
-  return dist_m_[idx];
+  // Every open cell is at least open_.front() from the start, and so is p.
+  *exact = false;
+  return open_.front().first;
 }
 
 }  // namespace roomex

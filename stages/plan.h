@@ -2,7 +2,6 @@
 // A* for one goal; a Dijkstra distance field for the path lengths d_j to many goals.
 #pragma once
 
-#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -76,10 +75,7 @@ class DistanceField {
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
   // The same, settling cells no farther than `within_m` from the start: exact (and
   // *exact true) when p's distance is at most within_m or p is known unreachable
-  // (infinity); otherwise p is reachable and this is a lower bound on its distance, more
-  // than within_m (*exact false). Reachability beyond within_m is told by flooding p's
-  // component (up to 400,000 cells, else by settling on to p), so a pocket no path enters
-  // is infinity here as in DistanceM.
+  // (infinity); otherwise a lower bound on it, more than within_m (*exact false).
   double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
   bool start_ok() const { return start_ok_; }
   std::size_t cells_settled() const { return settled_; }
@@ -87,14 +83,6 @@ class DistanceField {
  private:
   // Settles cells until cell idx is final or the nearest open cell is beyond limit_m.
   void Settle(std::size_t idx, double limit_m) const;
-  // A cell a path may enter only by squeezing (squeeze_m): passable at squeeze_cost.
-  bool Squeezable(const CellIndex& n) const;
-  // Whether some path reaches cell idx, from a bounded flood of its component.
-  enum class Reach { kYes, kNo, kUnknown };
-  Reach ReachOf(std::size_t idx) const;
-  static constexpr std::uint8_t kUnknownReach = 0, kReachable = 1, kUnreachable = 2, kFlooding = 3;
-  static constexpr std::size_t kMaxFloodCells = 400000;  // 1,000 m^2 at 0.05 m
-  mutable std::vector<std::uint8_t> reach_;  // per cell, filled by ReachOf
   const OccupancyGrid* grid_;
   PlanOptions options_;
   double squeeze_clearance_m_ = 0.0;

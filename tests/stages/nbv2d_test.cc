@@ -102,44 +102,6 @@ TEST(Nbv2dTest, BlockedSpotMovesToTheNearestFreeOne) {
   EXPECT_LT(r.candidates[0].position_world.x(), 8.0);
 }
 
-// A corridor [0, 30] x [0, 3] explored; in front of one jump edge on its far wall stands
-// a ring of furniture, so the first spots in front of that edge lie in a pocket no path
-// enters. Scored with bounds, that candidate must still get the spot it gets with every
-// path exact (the first reachable one), not the pocket's.
-TEST(Nbv2dTest, ASpotInAPocketIsSkippedWithBoundedPathsAsWithExactOnes) {
-  OccupancyGrid g(GridOptions{});
-  g.MarkExplored({{{0, 0}, {30, 0}, {30, 3}, {0, 3}}});
-  std::vector<Vec2> walls;
-  for (double x = 0; x <= 30; x += 0.02) walls.push_back({x, -0.02});
-  const Vec2 pocket(9.0, 2.3);
-  for (double a = 0; a < 2 * M_PI; a += 0.02) walls.push_back(pocket + 0.55 * Vec2(std::cos(a), std::sin(a)));
-  g.MarkOccupied(walls);
-  g.UpdateTraversable();
-  const Vec2 robot(3.0, 1.0);
-  ASSERT_TRUE(g.Traversable(g.ToCell({9.0, 2.4})));
-  ASSERT_FALSE(std::isfinite(DistanceField(g, robot).DistanceM({9.0, 2.4}))) << "a pocket";
-  const std::vector<JumpEdge> jumps = {{{{9.5, 3}, {8.5, 3}}}, {{{11.5, 3}, {10.5, 3}}},
-                                       {{{20.5, 3}, {19.5, 3}}}, {{{30, 0.5}, {30, 2.5}}},
-                                       {{{4.5, 3}, {3.5, 3}}}};  // the nearest: it wins
-  Nbv2dOptions all, bounded;
-  all.exact_path_m = 0.0;
-  bounded.exact_path_m = 5.0;  // the pocket's edge is farther than this
-  const DistanceField df_all(g, robot), df_bounded(g, robot);
-  const Nbv2dResult a = Nbv2d(all, 30.0).Run(jumps, g, df_all, {robot}, {});
-  const Nbv2dResult b = Nbv2d(bounded, 30.0).Run(jumps, g, df_bounded, {robot}, {});
-  ASSERT_EQ(a.candidates.size(), b.candidates.size());
-  ASSERT_EQ(a.candidates[0].status, Candidate::Status::kOk);
-  EXPECT_LT(a.candidates[0].position_world.y(), 1.5) << "below the pocket";
-  for (std::size_t j = 0; j < a.candidates.size(); ++j) {
-    SCOPED_TRACE("candidate " + std::to_string(j));
-    EXPECT_EQ(b.candidates[j].status, a.candidates[j].status);
-    EXPECT_NEAR((b.candidates[j].position_world - a.candidates[j].position_world).norm(), 0.0, 1e-9);
-  }
-  EXPECT_FALSE(b.candidates[0].path_exact) << "scored with a bound, beyond 5 m";
-  EXPECT_EQ(a.best, 4);
-  EXPECT_EQ(b.best, a.best);
-}
-
 // A corridor [0, 80] x [0, 3] explored, with jump edges every 4 m along its far wall
 // (y = 3, unknown beyond) and one at its end; walls between the rooms are left out.
 TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOneWins) {

@@ -77,6 +77,9 @@ struct ExplorerState {
   // neither (a 3D view inside a known room) cannot close a new room.
   std::size_t rooms_walls_revision = static_cast<std::size_t>(-1);
   double rooms_area_m2 = -1.0;
+  // The same for the final pass over the whole grid (run again only when they changed).
+  std::size_t final_walls_revision = static_cast<std::size_t>(-1);
+  double final_area_m2 = -1.0;
   Vec2 robot_xy = Vec2::Zero();
   int active_room = -1;
   bool pending_3d_goal = false;       // the last decision was a 3D goal of active_room

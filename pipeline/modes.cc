@@ -126,8 +126,19 @@ class RoomsMode : public ModePolicy {
   // room; then go into a detected room the robot has not entered yet.
   bool DecideWithoutFrontier(const ModeStages& st, const DistanceField& distances,
                              ExplorerState* s, Decision* d) const override {
-    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
-      Add(std::move(r), d->scan_id, s, &d->new_rooms);
+    // (After a 3D view inside a known room neither A nor EP changed: nothing new to find.)
+    const double area_m2 = s->ep.AreaM2();
+    if (s->walls.revision() != s->final_walls_revision ||
+        std::abs(area_m2 - s->final_area_m2) >= 0.01) {
+      s->final_walls_revision = s->walls.revision();
+      s->final_area_m2 = area_m2;
+      for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
+        Add(std::move(r), d->scan_id, s, &d->new_rooms);
+      // Then the stretches of explored space those regions left out (each was mostly a
+      // known room's) that are a room's size and a door's width.
+      for (Room& r : st.grid_room_detector.LeftoverRooms(s->grid, s->rooms))
+        Add(std::move(r), d->scan_id, s, &d->new_rooms);
+    }
     // The map is complete: each room not grown yet takes in the furniture inside it
     // (online, its neighbours' unexplored space could not be told from furniture, and a
     // grown room would change what Algorithm 1 closes next).

@@ -86,6 +86,32 @@ cv::Mat1b RoomMask(const std::vector<Room>& rooms, const Vec2& origin, double re
   return mask;
 }
 
+// Whether the outer outline of `mask` would enclose a patch of at least `min_cells` that
+// is not in it (a corridor that runs around a block of rooms).
+bool EnclosesRoomSized(const cv::Mat1b& mask, double min_cells) {
+  cv::Mat1b filled = mask.clone();
+  std::vector<std::vector<cv::Point>> outer;
+  cv::findContours(mask.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(filled, outer, -1, 255, cv::FILLED);
+  const cv::Mat1b holes = filled & (mask == 0);
+  cv::Mat1i labels, stats;
+  cv::Mat1d centroids;
+  const int n = cv::connectedComponentsWithStats(holes, labels, stats, centroids, 4);
+  for (int k = 1; k < n; ++k)
+    if (stats(k, cv::CC_STAT_AREA) >= min_cells) return true;
+  return false;
+}
+
+// A room's polygon, area, box and the cuboid's footprint.
+void SetPolygon(const Ring2& ring, double area_m2, Room* room) {
+  room->polygon = ring;
+  room->area_m2 = area_m2;
+  room->bbox = Eigen::AlignedBox2d();
+  for (const Vec2& v : ring) room->bbox.extend(v);
+  room->cuboid.min().head<2>() = room->bbox.min();
+  room->cuboid.max().head<2>() = room->bbox.max();
+}
+
 // Union-find over cell indices, with each set's highest clearance and size.
 struct Basins {
   std::vector<int> parent, size;
@@ -239,7 +265,7 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   std::vector<Room> out;
   if (!options_.enabled || grid.width() < 3 || grid.height() < 3) return out;
   const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
-  const double min_area = options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
+  const double min_area = MinAreaM2();
   // The cells looked at: the window's (clipped to the grid) or all of them; (x0, y0) is
   // its first cell of the grid.
   int x0 = 0, y0 = 0, fw = grid.width(), fh = grid.height();
@@ -408,29 +434,66 @@ void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::v
   if (added == 0) return;
   // Growing must not close the room around anything room-sized: a corridor that runs
   // around a block of rooms reaches their walls.
-  {
-    cv::Mat1b filled = grown.clone();
-    std::vector<std::vector<cv::Point>> outer;
-    cv::findContours(grown.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-    cv::drawContours(filled, outer, -1, 255, cv::FILLED);
-    const cv::Mat1b holes = filled & (255 - grown);
-    cv::Mat1i labels, stats;
-    cv::Mat1d centroids;
-    const int n = cv::connectedComponentsWithStats(holes, labels, stats, centroids, 4);
-    const double min_area = options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
-    for (int k = 1; k < n; ++k)
-      if (stats(k, cv::CC_STAT_AREA) * res * res >= min_area) return;
-  }
+  if (EnclosesRoomSized(grown, MinAreaM2() / (res * res))) return;
   const Ring2 ring = Outline(grown, origin, res, options_.simplify_cells);
   if (ring.empty()) return;
   const double area = std::abs(SignedArea(ring));
   if (area < room->area_m2) return;  // the outline lost more than it gained
-  room->polygon = ring;
-  room->area_m2 = area;
-  room->bbox = Eigen::AlignedBox2d();
-  for (const Vec2& v : ring) room->bbox.extend(v);
-  room->cuboid.min().head<2>() = room->bbox.min();
-  room->cuboid.max().head<2>() = room->bbox.max();
+  SetPolygon(ring, area, room);
+}
+
+std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
+                                                  const std::vector<Room>& known) const {
+  std::vector<Room> out;
+  const int w = grid.width(), h = grid.height();
+  if (!options_.enabled || !options_.leftover_rooms || w < 3 || h < 3) return out;
+  const double res = grid.resolution_m();
+  const Vec2 origin = grid.origin_world();
+  // Explored free cells (explored, not a wall) in none of the known rooms.
+  cv::Mat1b left = RoomMask(known, origin, res, w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t f = grid.Flags(CellIndex{x, y});
+      left(y, x) = !left(y, x) && (f & OccupancyGrid::kExplored) && !(f & OccupancyGrid::kWall)
+                       ? 255 : 0;
+    }
+  cv::Mat1f clearance;
+  cv::distanceTransform(left, clearance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::Mat1i patch, stats;
+  cv::Mat1d centroids;
+  const int n = cv::connectedComponentsWithStats(left, patch, stats, centroids, 4);
+  std::vector<float> peak(static_cast<std::size_t>(n), 0.0f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      float& p = peak[static_cast<std::size_t>(patch(y, x))];
+      p = std::max(p, clearance(y, x));
+    }
+  const double min_cells = MinAreaM2() / (res * res);
+  const float min_clearance = static_cast<float>(
+      0.5 * (options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m) / res);
+  for (int k = 1; k < n; ++k) {
+    if (stats(k, cv::CC_STAT_AREA) < min_cells || peak[static_cast<std::size_t>(k)] < min_clearance)
+      continue;  // a sliver along a room's edge, or a corner
+    const cv::Rect roi = (cv::Rect(stats(k, cv::CC_STAT_LEFT), stats(k, cv::CC_STAT_TOP),
+                                   stats(k, cv::CC_STAT_WIDTH), stats(k, cv::CC_STAT_HEIGHT)) +
+                          cv::Size(2, 2) - cv::Point(1, 1)) &
+                         cv::Rect(0, 0, w, h);
+    const Ring2 ring = Outline(cv::Mat1b(patch(roi) == k), origin + res * Vec2(roi.x, roi.y), res,
+                               options_.simplify_cells);
+    const double area = ring.empty() ? 0.0 : std::abs(SignedArea(ring));
+    if (area < MinAreaM2()) continue;
+    Room room;
+    room.source = Room::Source::kGridFinal;
+    room.cuboid = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(),
+                                      Eigen::Vector3d(0.0, 0.0, rooms_.wall_height_m));
+    SetPolygon(ring, area, &room);
+    out.push_back(std::move(room));
+  }
+  return out;
+}
+
+double GridRoomDetector::MinAreaM2() const {
+  return options_.min_area_m2 > 0 ? options_.min_area_m2 : rooms_.min_area_m2;
 }
 
 double ExploredAreaOutsideRoomsM2(const OccupancyGrid& grid, const std::vector<Room>& rooms) {

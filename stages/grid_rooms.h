@@ -59,6 +59,9 @@ struct GridRoomsOptions {
   // measured obstacles within this distance of it and the unseen space they enclose
   // there, in no other room; not when that would enclose A_min or more. 0 = no growing.
   double furniture_reach_m = 1.0;
+  // At the end, a patch of explored space in no room that is a room's size and a door's
+  // width is a room (LeftoverRooms).
+  bool leftover_rooms = true;
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("enabled", enabled);
@@ -71,6 +74,7 @@ struct GridRoomsOptions {
     v("cell_m", cell_m);
     v("window_m", window_m);
     v("furniture_reach_m", furniture_reach_m);
+    v("leftover_rooms", leftover_rooms);
   }
   void Validate() const;           // throws std::invalid_argument naming the field
 };
@@ -95,8 +99,14 @@ class GridRoomDetector {
   // furniture_reach_m), at the grid's cell; `known`: the rooms found before it.
   void GrowOverFurniture(const OccupancyGrid& grid, const std::vector<Room>& known,
                          Room* room) const;
+  // At the end of the exploration, after Run: each patch of explored free space (explored,
+  // not a wall) in none of the `known` rooms that is a room's size and a door's width
+  // (A_min, and a cell half a door from its edge): a stretch of corridor between rooms
+  // that the regions left out, because each region it lay in was mostly a known room.
+  std::vector<Room> LeftoverRooms(const OccupancyGrid& grid, const std::vector<Room>& known) const;
 
  private:
+  double MinAreaM2() const;  // min_area_m2, or A_min when it is 0
   GridRoomsOptions options_;
   RoomsOptions rooms_;
 };

@@ -170,6 +170,35 @@ TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {
   EXPECT_NEAR(ExploredAreaOutsideRoomsM2(g, {}), 40.0, 1.5);
 }
 
+// A stretch of explored space between known rooms that is a room's size and wider than a
+// door is a room at the end; a sliver along a room's edge is not, whatever its area.
+TEST(GridRoomsTest, ARoomSizedStretchLeftBetweenKnownRoomsIsARoomAndASliverIsNot) {
+  const OccupancyGrid g = TwoRoomsGrid();
+  Room left, right_part;
+  left.polygon = {{0, 0}, {5.05, 0}, {5.05, 4}, {0, 4}};
+  // The right room known up to x = 8.6: 1.5 m x 3.9 m of its free space is in no room.
+  right_part.polygon = {{5.05, 0}, {8.6, 0}, {8.6, 4}, {5.05, 4}};
+  const std::vector<Room> found = Detector().LeftoverRooms(g, {left, right_part});
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_TRUE(PointInRing(found[0].polygon, {9.35, 2.0}));
+  EXPECT_FALSE(PointInRing(found[0].polygon, {8.0, 2.0})) << "not into the known room";
+  EXPECT_NEAR(found[0].area_m2, 1.45 * 3.9, 0.6);
+  EXPECT_EQ(found[0].source, Room::Source::kGridFinal);
+  // Known up to x = 9.5: a 0.55 m strip, above A_min = 1 m^2 here, but half a door (0.5
+  // m) from its edge nowhere.
+  RoomsOptions small;
+  small.min_area_m2 = 1.0;
+  Room right_most = right_part;
+  right_most.polygon = {{5.05, 0}, {9.5, 0}, {9.5, 4}, {5.05, 4}};
+  const GridRoomDetector small_rooms(GridRoomsOptions{}, small);
+  EXPECT_TRUE(small_rooms.LeftoverRooms(g, {left, right_most}).empty());
+  EXPECT_EQ(small_rooms.LeftoverRooms(g, {left, right_part}).size(), 1u);
+  // Off: nothing.
+  GridRoomsOptions off;
+  off.leftover_rooms = false;
+  EXPECT_TRUE(GridRoomDetector(off, RoomsOptions{}).LeftoverRooms(g, {left, right_part}).empty());
+}
+
 // The two rooms of TwoRoomsGrid, with a 1.2 x 0.6 m wardrobe in the left room's corner
 // (x in [0, 1.2], y in [3.4, 4]) that reaches the high band: its faces are walls to the
 // scans, and its inside was never seen.

@@ -34,7 +34,7 @@ class Places {
 
  private:
   std::int64_t Index(double v) const { return static_cast<std::int64_t>(std::floor(v / cell_)); }
-  static std::int64_t Key(std::int64_t ix, std::int64_t iy) { return (ix << 32) ^ (iy & 0xffffffff); }
+  static std::int64_t Key(std::int64_t ix, std::int64_t iy) { return CellKey(ix, iy); }
   double r_, cell_;
   std::unordered_map<std::int64_t, std::vector<Vec2>> cells_;
 };

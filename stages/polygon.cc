@@ -98,7 +98,7 @@ class EdgeIndex {
   static std::int64_t Key(const Vec2& p) {
     const auto ix = static_cast<std::int64_t>(std::floor(p.x() / kCell));
     const auto iy = static_cast<std::int64_t>(std::floor(p.y() / kCell));
-    return (ix << 32) ^ (iy & 0xffffffff);
+    return CellKey(ix, iy);
   }
   std::vector<Segment2> edges_;
   std::unordered_map<std::int64_t, std::vector<int>> cells_;

@@ -68,6 +68,14 @@ struct EnumChoice {
   E value;
 };
 
+// One 64-bit hash key for a cell (ix, iy) of any planar hash grid: ix in the high 32 bits,
+// iy's low 32 bits below (distinct for |ix|, |iy| < 2^31; shifted as unsigned, since a
+// negative signed value shifted left is undefined before C++20).
+inline std::int64_t CellKey(std::int64_t ix, std::int64_t iy) {
+  return static_cast<std::int64_t>((static_cast<std::uint64_t>(ix) << 32) ^
+                                   (static_cast<std::uint64_t>(iy) & 0xffffffffu));
+}
+
 // Result of a stage that can refuse its input.
 enum class StageStatus { kOk, kEmptyInput, kInvalidInput };
 

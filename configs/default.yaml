@@ -62,8 +62,8 @@ sensor: scanner360
 # grid_rooms: the second room detector, a watershed of the explored grid's clearance;
 # at the end, every room's outline grown over the furniture that stands in it.
 #   enabled (true | false), door_width_m, min_area_m2, min_new_fraction,
-#   min_prominence_m, walls_only (true | false), simplify_cells, cell_m, window_m,
-#   furniture_reach_m, leftover_rooms (true | false)
+#   min_prominence_m, corridor_elongation, walls_only (true | false), simplify_cells,
+#   cell_m, window_m, furniture_reach_m, leftover_rooms (true | false)
 # grid_rooms:
 
 # voxel: the room model of paper section 4 (OctoMap; the paper's 0.2 m = 0.008 m^3).

@@ -133,10 +133,13 @@ struct Basins {
 // below it (a door, or any passage narrower than one), or p at least min_prominence
 // above s (two rooms joined by an opening wider than a door: a room's clearance peaks at
 // its middle and falls towards the opening). Otherwise the lower basin joins the
-// higher. Basins smaller than min_cells then join the neighbour they share the longest
-// border with. Labels: 1..n-1, 0 outside the free cells; returns n.
+// higher. Two basins that are both long and thin at the saddle (corridor_elongation)
+// join too, unless the saddle is a door: stretches of one corridor whose width changes.
+// Basins smaller than min_cells then join the neighbour they share the longest border
+// with. Labels: 1..n-1, 0 outside the free cells; returns n.
 int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half_cells,
-              float prominence_cells, int min_cells, cv::Mat1i* labels) {
+              float prominence_cells, double corridor_elongation, int min_cells,
+              cv::Mat1i* labels) {
   const int w = dist.cols, h = dist.rows, n = w * h;
   // Cells by clearance, highest first (a counting sort on quarter cells).
   float max_d = 0.0f;
@@ -155,6 +158,12 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   auto is_room = [&](float peak, float saddle) {
     return peak > door_half_cells &&
            (saddle <= door_half_cells || (prominence_cells > 0 && peak - saddle >= prominence_cells));
+  };
+  // A basin's length over its width at flood level s: its cells above s cover about
+  // length x 2 (peak - s). Two stretches of one corridor are both long and thin there.
+  auto corridor_like = [&](int r, float s) {
+    const double width = 2.0 * std::max(1.0f, b.peak[r] - s);
+    return corridor_elongation > 0 && b.size[r] >= corridor_elongation * width * width;
   };
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
   for (int i : order) {
@@ -180,7 +189,9 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
     }
     // Basins meeting here: the lower peak of each pair decides whether they are two rooms.
     for (int k = 0; k < k_roots; ++k)
-      if (roots[k] != main && !is_room(std::min(b.peak[roots[k]], b.peak[main]), d))
+      if (roots[k] != main && (!is_room(std::min(b.peak[roots[k]], b.peak[main]), d) ||
+                               (d > door_half_cells && corridor_like(roots[k], d) &&
+                                corridor_like(main, d))))
         b.Merge(roots[k], main);
     b.parent[i] = main;
     ++b.size[main];
@@ -242,6 +253,8 @@ void GridRoomsOptions::Validate() const {
   RequireOption(min_prominence_m >= 0.0 && min_prominence_m <= 10.0, "grid_rooms.min_prominence_m",
                 "must be in [0, 10] m (0 = doors only)");
   RequireOption(cell_m >= 0.01 && cell_m <= 1.0, "grid_rooms.cell_m", "must be in [0.01, 1] m");
+  RequireOption(corridor_elongation >= 0.0 && corridor_elongation <= 1000.0,
+                "grid_rooms.corridor_elongation", "must be in [0, 1000] (0 = off)");
   RequireOption(furniture_reach_m >= 0.0 && furniture_reach_m <= 5.0,
                 "grid_rooms.furniture_reach_m", "must be in [0, 5] m (0 = no growing)");
   RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
@@ -309,6 +322,7 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   cv::Mat1i labels;
   const int n_cores = Watershed(dist, free_mask, static_cast<float>(0.5 * door_m / res),
                                 static_cast<float>(options_.min_prominence_m / res),
+                                options_.corridor_elongation,
                                 static_cast<int>(std::ceil(min_area / (res * res))), &labels);
   if (n_cores <= 1) return out;
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};

@@ -38,6 +38,14 @@ struct GridRoomsOptions {
   // Two regions joined by an opening wider than a door are two rooms when each one's
   // clearance peaks at least this far above the opening's (0 = doors only).
   double min_prominence_m = 0.2;
+  // ... unless both are long and thin where they meet: stretches of one corridor whose
+  // width changes (a cabinet, a niche). At the opening's clearance s, a region's cells
+  // above s cover about length x 2 (peak - s); when that length is at least this many
+  // times the width for both, they are one room (0 = off). Measured on the 20 IPA maps:
+  // 2 / 3 / 4 / 8 / off gave plain recall 0.944 / 0.939 / 0.936 / 0.933 / 0.931 and
+  // precision 0.943 / 0.945 / 0.947 / 0.947 / 0.947 (furnished recall 0.906 / 0.901 /
+  // 0.896 / 0.895 / 0.895, mean IoU highest at 4).
+  double corridor_elongation = 4.0;
   // What bounds a room: true = the walls of the high room band (cells marked kWall) and
   // unexplored space, so that furniture below the band does not cut rooms apart; false =
   // every obstacle of the planner's grid.
@@ -69,6 +77,7 @@ struct GridRoomsOptions {
     v("min_area_m2", min_area_m2);
     v("min_new_fraction", min_new_fraction);
     v("min_prominence_m", min_prominence_m);
+    v("corridor_elongation", corridor_elongation);
     v("walls_only", walls_only);
     v("simplify_cells", simplify_cells);
     v("cell_m", cell_m);

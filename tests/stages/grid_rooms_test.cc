@@ -158,6 +158,36 @@ TEST(GridRoomsTest, FurnitureBelowTheRoomBandDoesNotSplitARoom) {
   EXPECT_EQ(GridRoomDetector(o, RoomsOptions{}).Run(g, {}, true).size(), 2u);
 }
 
+// A 16 x 2 m corridor whose middle is narrowed to 1.5 m by a 2 m long niche wall (x in
+// [7, 9], y in [1.5, 2]): the opening (0.75 m clearance) is wider than a door and each
+// half's clearance peaks 0.25 m above it, so by prominence alone it is two rooms; both
+// halves are long and thin there, so it is one corridor.
+TEST(GridRoomsTest, ACorridorWhoseWidthChangesIsOneRoomAndTwoRoomsStayTwo) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {16, 0}, {16, 2}, {9, 2}, {9, 1.5}, {7, 1.5}, {7, 2}, {0, 2}}});
+  std::vector<Vec2> walls;
+  for (double t = 0; t <= 16; t += 0.02) {
+    walls.push_back({t, 0});
+    walls.push_back(t >= 7 && t <= 9 ? Vec2(t, 1.5) : Vec2(t, 2));
+  }
+  for (double t = 0; t <= 2; t += 0.02) walls.insert(walls.end(), {{0, t}, {16, t}});
+  for (double t = 1.5; t <= 2; t += 0.02) walls.insert(walls.end(), {{7, t}, {9, t}});
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  GridRoomsOptions off;
+  off.corridor_elongation = 0.0;
+  EXPECT_EQ(GridRoomDetector(off, RoomsOptions{}).Run(g, {}, true).size(), 2u);
+  const std::vector<Room> rooms = Detector().Run(g, {}, true);
+  ASSERT_EQ(rooms.size(), 1u);
+  EXPECT_TRUE(PointInRing(rooms[0].polygon, {3.0, 1.0}));
+  EXPECT_TRUE(PointInRing(rooms[0].polygon, {13.0, 1.0}));
+  // Two rooms joined by an opening wider than a door are not long and thin: still two.
+  GridRoomsOptions wide_door;
+  wide_door.door_width_m = 0.6;
+  EXPECT_EQ(GridRoomDetector(wide_door, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 2u);
+}
+
 // What the rooms leave out of the explored map is measured: nothing when both rooms are
 // known, the right room's area when only the left one is.
 TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {

@@ -63,7 +63,8 @@ sensor: scanner360
 # at the end, every room's outline grown over the furniture that stands in it.
 #   enabled (true | false), door_width_m, min_area_m2, min_new_fraction,
 #   min_prominence_m, corridor_elongation, walls_only (true | false), simplify_cells,
-#   cell_m, window_m, furniture_reach_m, leftover_rooms (true | false)
+#   cell_m, window_m, furniture_reach_m, check_wall_loops (true | false),
+#   leftover_rooms (true | false)
 # grid_rooms:
 
 # voxel: the room model of paper section 4 (OctoMap; the paper's 0.2 m = 0.008 m^3).

@@ -59,8 +59,12 @@ class RoomsMode : public ModePolicy {
     s->rooms_walls_revision = s->walls.revision();
     s->rooms_area_m2 = area_m2;
     const double min_fraction = st.options.rooms.min_explored_fraction;
-    auto explored_inside = [s, min_fraction](const Ring2& loop) {
-      return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop));
+    // Nor where the grid sees more than one room inside the loop (one closed across an
+    // aisle narrower than λ): the grid detector finds those rooms.
+    const bool check_loops = st.options.grid_rooms.check_wall_loops;
+    auto explored_inside = [s, min_fraction, check_loops, &st](const Ring2& loop) {
+      return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop)) &&
+             (!check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1);
     };
     Room room;
     while (st.room_detector.DetectNear(s->walls.lines(), s->rooms, s->robot_xy, &room,

@@ -239,6 +239,17 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   return next;
 }
 
+// 1-3. The clearance of every free cell (its distance to the nearest non-free one), and
+// its watershed with the options' thresholds (cells of `res`).
+int Segment(const cv::Mat1b& free_mask, double res, const GridRoomsOptions& o, double door_m,
+            double min_area_m2, cv::Mat1i* labels) {
+  cv::Mat1f dist;
+  cv::distanceTransform(free_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  return Watershed(dist, free_mask, static_cast<float>(0.5 * door_m / res),
+                   static_cast<float>(o.min_prominence_m / res), o.corridor_elongation,
+                   static_cast<int>(std::ceil(min_area_m2 / (res * res))), labels);
+}
+
 }  // namespace
 
 void GridRoomsOptions::Validate() const {
@@ -316,14 +327,8 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   free_mask.setTo(0, bound);
   const cv::Mat1b known_mask = RoomMask(known, origin, res, w, h);  // cells of the known rooms
 
-  // 1. Distance of every free cell to the nearest non-free one.
-  cv::Mat1f dist;
-  cv::distanceTransform(free_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   cv::Mat1i labels;
-  const int n_cores = Watershed(dist, free_mask, static_cast<float>(0.5 * door_m / res),
-                                static_cast<float>(options_.min_prominence_m / res),
-                                options_.corridor_elongation,
-                                static_cast<int>(std::ceil(min_area / (res * res))), &labels);
+  const int n_cores = Segment(free_mask, res, options_, door_m, min_area, &labels);
   if (n_cores <= 1) return out;
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
 
@@ -454,6 +459,45 @@ void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::v
   const double area = std::abs(SignedArea(ring));
   if (area < room->area_m2) return;  // the outline lost more than it gained
   SetPolygon(ring, area, room);
+}
+
+int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) const {
+  if (!options_.enabled || loop.size() < 3 || grid.width() < 3 || grid.height() < 3) return 1;
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : loop) box.extend(v);
+  const CellIndex lo = grid.ToCell(box.min()), hi = grid.ToCell(box.max());
+  const int x0 = std::clamp(lo.ix - 1, 0, grid.width()), y0 = std::clamp(lo.iy - 1, 0, grid.height());
+  const int fw = std::clamp(hi.ix + 2, 0, grid.width()) - x0,
+            fh = std::clamp(hi.iy + 2, 0, grid.height()) - y0;
+  const int f = std::max(1, static_cast<int>(std::lround(options_.cell_m / grid.resolution_m())));
+  const double res = grid.resolution_m() * f;
+  const int w = (fw + f - 1) / f, h = (fh + f - 1) / f;
+  if (w < 3 || h < 3) return 1;
+  const Vec2 origin = grid.origin_world() + grid.resolution_m() * Vec2(x0, y0);
+  // Free: explored, not a wall (as Run pools them), and inside the loop.
+  cv::Mat1b free_mask(h, w, static_cast<unsigned char>(0)), bound(h, w, static_cast<unsigned char>(0));
+  for (int fy = 0; fy < fh; ++fy)
+    for (int fx = 0; fx < fw; ++fx) {
+      const std::uint8_t flags = grid.Flags(CellIndex{x0 + fx, y0 + fy});
+      if (flags & OccupancyGrid::kExplored) free_mask(fy / f, fx / f) = 255;
+      if (options_.walls_only ? (flags & OccupancyGrid::kWall) : (flags & OccupancyGrid::kOccupied))
+        bound(fy / f, fx / f) = 1;
+    }
+  free_mask.setTo(0, bound);
+  Room as_room;
+  as_room.polygon = loop;
+  free_mask.setTo(0, RoomMask({as_room}, origin, res, w, h) == 0);
+  const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
+  const double min_area = MinAreaM2();
+  cv::Mat1i labels;
+  const int n = Segment(free_mask, res, options_, door_m, min_area, &labels);
+  std::vector<int> cells(static_cast<std::size_t>(std::max(n, 1)), 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (labels(y, x) > 0) ++cells[static_cast<std::size_t>(labels(y, x))];
+  int rooms = 0;
+  for (int l = 1; l < n; ++l) rooms += cells[static_cast<std::size_t>(l)] * res * res >= min_area;
+  return rooms;
 }
 
 std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,

@@ -67,6 +67,12 @@ struct GridRoomsOptions {
   // measured obstacles within this distance of it and the unseen space they enclose
   // there, in no other room; not when that would enclose A_min or more. 0 = no growing.
   double furniture_reach_m = 1.0;
+  // A loop of Algorithm 1 in which the watershed finds two or more rooms (RoomsInside)
+  // is not a room: the grid detector finds its parts. Such loops close across an aisle
+  // narrower than λ (cubicles facing each other). On the 20 IPA maps: plain precision
+  // 0.947 -> 0.951, furnished 0.938 -> 0.944, mean IoU 0.850 -> 0.859 / 0.798 -> 0.810,
+  // recall 0.936 / 0.896 -> 0.936 / 0.895.
+  bool check_wall_loops = true;
   // At the end, a patch of explored space in no room that is a room's size and a door's
   // width is a room (LeftoverRooms).
   bool leftover_rooms = true;
@@ -83,6 +89,7 @@ struct GridRoomsOptions {
     v("cell_m", cell_m);
     v("window_m", window_m);
     v("furniture_reach_m", furniture_reach_m);
+    v("check_wall_loops", check_wall_loops);
     v("leftover_rooms", leftover_rooms);
   }
   void Validate() const;           // throws std::invalid_argument naming the field
@@ -102,6 +109,10 @@ class GridRoomDetector {
   // reaches the window's edge is open.
   std::vector<Room> Run(const OccupancyGrid& grid, const std::vector<Room>& known,
                         bool closed_only, const Eigen::AlignedBox2d& window_world) const;
+  // How many rooms the watershed finds in the explored free space inside `loop` (regions
+  // of at least A_min): a loop of Algorithm 1 that closes across an aisle narrower than λ
+  // holds the rooms on both sides of it.
+  int RoomsInside(const OccupancyGrid& grid, const Ring2& loop) const;
   // The online window around `robot_world` (empty when window_m is 0).
   Eigen::AlignedBox2d WindowAround(const Vec2& robot_world) const;
   // Grows `room` (polygon, area, box, cuboid) over the obstacles inside it (see

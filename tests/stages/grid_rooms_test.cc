@@ -188,6 +188,16 @@ TEST(GridRoomsTest, ACorridorWhoseWidthChangesIsOneRoomAndTwoRoomsStayTwo) {
   EXPECT_EQ(GridRoomDetector(wide_door, RoomsOptions{}).Run(TwoRoomsGrid(), {}, true).size(), 2u);
 }
 
+// A loop around both rooms of TwoRoomsGrid (as Algorithm 1 closes one across an aisle)
+// holds two rooms for the watershed; a loop around one of them holds one.
+TEST(GridRoomsTest, ALoopAroundTwoRoomsHoldsTwoAndALoopAroundOneHoldsOne) {
+  const OccupancyGrid g = TwoRoomsGrid();
+  EXPECT_EQ(Detector().RoomsInside(g, {{0, 0}, {10.1, 0}, {10.1, 4}, {0, 4}}), 2);
+  EXPECT_EQ(Detector().RoomsInside(g, {{0, 0}, {5.05, 0}, {5.05, 4}, {0, 4}}), 1);
+  // A loop around a corner of one room holds less than A_min: no room.
+  EXPECT_EQ(Detector().RoomsInside(g, {{0, 0}, {1.5, 0}, {1.5, 1.5}, {0, 1.5}}), 0);
+}
+
 // What the rooms leave out of the explored map is measured: nothing when both rooms are
 // known, the right room's area when only the left one is.
 TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {

@@ -239,6 +239,34 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   return next;
 }
 
+// The grid's cells x0 <= x < x0 + fw, y0 <= y < y0 + fh pooled f x f into the images
+// the segmentation works on: free (explored, and not a bound: a wall of the high band, or
+// with walls_only false any obstacle) and unexplored (neither explored nor an obstacle:
+// the wall cells of a scan lie on the edge of its polygon, often just outside it, and
+// are not unknown space). A pooled cell is explored if any of its cells is, a bound if
+// any is.
+struct Pooled {
+  cv::Mat1b free, unexplored;
+};
+Pooled Pool(const OccupancyGrid& grid, int x0, int y0, int fw, int fh, int f, bool walls_only) {
+  const int w = (fw + f - 1) / f, h = (fh + f - 1) / f;
+  Pooled p{cv::Mat1b(h, w, static_cast<unsigned char>(0)),
+           cv::Mat1b(h, w, static_cast<unsigned char>(1))};
+  cv::Mat1b bound(h, w, static_cast<unsigned char>(0));
+  for (int fy = 0; fy < fh; ++fy)
+    for (int fx = 0; fx < fw; ++fx) {
+      const std::uint8_t flags = grid.Flags(CellIndex{x0 + fx, y0 + fy});
+      const bool explored = flags & OccupancyGrid::kExplored;
+      const bool occupied = flags & OccupancyGrid::kOccupied, wall = flags & OccupancyGrid::kWall;
+      const int x = fx / f, y = fy / f;
+      if (explored || occupied || wall) p.unexplored(y, x) = 0;
+      if (explored) p.free(y, x) = 255;
+      if (walls_only ? wall : occupied) bound(y, x) = 1;
+    }
+  p.free.setTo(0, bound);
+  return p;
+}
+
 // 1-3. The clearance of every free cell (its distance to the nearest non-free one), and
 // its watershed with the options' thresholds (cells of `res`).
 int Segment(const cv::Mat1b& free_mask, double res, const GridRoomsOptions& o, double door_m,
@@ -288,7 +316,7 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
                                         const Eigen::AlignedBox2d& window_world) const {
   std::vector<Room> out;
   if (!options_.enabled || grid.width() < 3 || grid.height() < 3) return out;
-  const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
+  const double door_m = DoorWidthM();
   const double min_area = MinAreaM2();
   // The cells looked at: the window's (clipped to the grid) or all of them; (x0, y0) is
   // its first cell of the grid.
@@ -307,24 +335,9 @@ std::vector<Room> GridRoomDetector::Run(const OccupancyGrid& grid, const std::ve
   const int w = (fw + f - 1) / f, h = (fh + f - 1) / f;
   if (w < 3 || h < 3) return out;
   const Vec2 origin = grid.origin_world() + grid.resolution_m() * Vec2(x0, y0);  // image (0, 0)
-
-  cv::Mat1b free_mask(h, w, static_cast<unsigned char>(0));
-  // Unknown: neither explored nor a measured obstacle (the wall cells of a scan lie on
-  // the edge of its polygon, often just outside it: they are not unknown space).
-  cv::Mat1b unexplored(h, w, static_cast<unsigned char>(1));
-  cv::Mat1b bound(h, w, static_cast<unsigned char>(0));
-  for (int fy = 0; fy < fh; ++fy)
-    for (int fx = 0; fx < fw; ++fx) {
-      const CellIndex c{x0 + fx, y0 + fy};
-      const std::uint8_t flags = grid.Flags(c);
-      const bool explored = flags & OccupancyGrid::kExplored;
-      const bool occupied = flags & OccupancyGrid::kOccupied, wall = flags & OccupancyGrid::kWall;
-      const int x = fx / f, y = fy / f;
-      if (explored || occupied || wall) unexplored(y, x) = 0;
-      if (explored) free_mask(y, x) = 255;
-      if (options_.walls_only ? wall : occupied) bound(y, x) = 1;
-    }
-  free_mask.setTo(0, bound);
+  const Pooled pooled = Pool(grid, x0, y0, fw, fh, f, options_.walls_only);
+  const cv::Mat1b& free_mask = pooled.free;
+  const cv::Mat1b& unexplored = pooled.unexplored;
   const cv::Mat1b known_mask = RoomMask(known, origin, res, w, h);  // cells of the known rooms
 
   cv::Mat1i labels;
@@ -474,20 +487,12 @@ int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) 
   const int w = (fw + f - 1) / f, h = (fh + f - 1) / f;
   if (w < 3 || h < 3) return 1;
   const Vec2 origin = grid.origin_world() + grid.resolution_m() * Vec2(x0, y0);
-  // Free: explored, not a wall (as Run pools them), and inside the loop.
-  cv::Mat1b free_mask(h, w, static_cast<unsigned char>(0)), bound(h, w, static_cast<unsigned char>(0));
-  for (int fy = 0; fy < fh; ++fy)
-    for (int fx = 0; fx < fw; ++fx) {
-      const std::uint8_t flags = grid.Flags(CellIndex{x0 + fx, y0 + fy});
-      if (flags & OccupancyGrid::kExplored) free_mask(fy / f, fx / f) = 255;
-      if (options_.walls_only ? (flags & OccupancyGrid::kWall) : (flags & OccupancyGrid::kOccupied))
-        bound(fy / f, fx / f) = 1;
-    }
-  free_mask.setTo(0, bound);
+  // Free as Run pools it, and inside the loop.
+  cv::Mat1b free_mask = Pool(grid, x0, y0, fw, fh, f, options_.walls_only).free;
   Room as_room;
   as_room.polygon = loop;
   free_mask.setTo(0, RoomMask({as_room}, origin, res, w, h) == 0);
-  const double door_m = options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
+  const double door_m = DoorWidthM();
   const double min_area = MinAreaM2();
   cv::Mat1i labels;
   const int n = Segment(free_mask, res, options_, door_m, min_area, &labels);
@@ -528,7 +533,7 @@ std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
     }
   const double min_cells = MinAreaM2() / (res * res);
   const float min_clearance = static_cast<float>(
-      0.5 * (options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m) / res);
+      0.5 * DoorWidthM() / res);
   for (int k = 1; k < n; ++k) {
     if (stats(k, cv::CC_STAT_AREA) < min_cells || peak[static_cast<std::size_t>(k)] < min_clearance)
       continue;  // a sliver along a room's edge, or a corner
@@ -548,6 +553,10 @@ std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
     out.push_back(std::move(room));
   }
   return out;
+}
+
+double GridRoomDetector::DoorWidthM() const {
+  return options_.door_width_m > 0 ? options_.door_width_m : rooms_.doorway_m;
 }
 
 double GridRoomDetector::MinAreaM2() const {

@@ -126,7 +126,8 @@ class GridRoomDetector {
   std::vector<Room> LeftoverRooms(const OccupancyGrid& grid, const std::vector<Room>& known) const;
 
  private:
-  double MinAreaM2() const;  // min_area_m2, or A_min when it is 0
+  double DoorWidthM() const;  // door_width_m, or λ when it is 0
+  double MinAreaM2() const;   // min_area_m2, or A_min when it is 0
   GridRoomsOptions options_;
   RoomsOptions rooms_;
 };

@@ -3,10 +3,12 @@
 // (pipeline/modes.h) read and update it; nothing else does.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "pipeline/options.h"
@@ -77,6 +79,13 @@ struct ExplorerState {
   // neither (a 3D view inside a known room) cannot close a new room.
   std::size_t rooms_walls_revision = static_cast<std::size_t>(-1);
   double rooms_area_m2 = -1.0;
+  // Loops of Algorithm 1 turned down for too little explored space inside: a loop's
+  // key (its vertices, in any order) -> {its explored m^2, EP's m^2 then}. Its explored
+  // part cannot have grown by more than EP has since, so while that bound stays below
+  // the loop's need, the exact intersection is not computed again. At most
+  // kMaxLoopsRemembered entries (then it starts over).
+  static constexpr std::size_t kMaxLoopsRemembered = 4096;
+  std::unordered_map<std::uint64_t, std::pair<double, double>> loops_short_of_explored;
   // The same for the final pass over the whole grid (run again only when they changed).
   std::size_t final_walls_revision = static_cast<std::size_t>(-1);
   double final_area_m2 = -1.0;

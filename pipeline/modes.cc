@@ -1,6 +1,8 @@
 #include "pipeline/modes.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 
@@ -33,6 +35,23 @@ void Goal3d(const Nbv3dResult& nbv3d, Decision* d) {
   d->goal = Pose2{best.sensor_world.x(), best.sensor_world.y(), best.yaw_rad};
 }
 
+// A key of a loop's vertices (to the millimetre) that does not depend on where the walk
+// that closed it started.
+std::uint64_t LoopKey(const Ring2& loop) {
+  std::uint64_t sum = loop.size();
+  for (const Vec2& v : loop) {
+    std::uint64_t h = static_cast<std::uint64_t>(CellKey(std::llround(std::clamp(v.x(), -1e6, 1e6) * 1e3),
+                                                         std::llround(std::clamp(v.y(), -1e6, 1e6) * 1e3)));
+    h ^= h >> 33;  // splitmix64's finaliser: every bit of the key moves every bit here
+    h *= 0xff51afd7ed558ccdULL;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ULL;
+    h ^= h >> 33;
+    sum += h;
+  }
+  return sum;
+}
+
 class TwoDMode : public ModePolicy {};
 
 class RoomsMode : public ModePolicy {
@@ -62,9 +81,21 @@ class RoomsMode : public ModePolicy {
     // Nor where the grid sees more than one room inside the loop (one closed across an
     // aisle narrower than λ): the grid detector finds those rooms.
     const bool check_loops = st.options.grid_rooms.check_wall_loops;
-    auto explored_inside = [s, min_fraction, check_loops, &st](const Ring2& loop) {
-      return s->ep.IntersectionAreaM2(loop) >= min_fraction * std::abs(SignedArea(loop)) &&
-             (!check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1);
+    auto explored_inside = [s, min_fraction, check_loops, area_m2, &st](const Ring2& loop) {
+      const double need_m2 = min_fraction * std::abs(SignedArea(loop));
+      const std::uint64_t key = LoopKey(loop);
+      auto& short_of = s->loops_short_of_explored;
+      if (const auto it = short_of.find(key); it != short_of.end()) {
+        const auto [explored_m2, ep_then_m2] = it->second;
+        if (explored_m2 + (area_m2 - ep_then_m2) < need_m2) return false;
+      }
+      const double explored_m2 = s->ep.IntersectionAreaM2(loop);
+      if (explored_m2 < need_m2) {
+        if (short_of.size() >= ExplorerState::kMaxLoopsRemembered) short_of.clear();
+        short_of[key] = {explored_m2, area_m2};
+        return false;
+      }
+      return !check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1;
     };
     Room room;
     while (st.room_detector.DetectNear(s->walls.lines(), s->rooms, s->robot_xy, &room,

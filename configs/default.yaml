@@ -56,7 +56,8 @@ sensor: scanner360
 # rooms: room detection, Algorithm 1 of paper section 3 (lambda = doorway_m,
 #   A_min = min_area_m2).
 #   doorway_m, min_area_m2, wall_height_m, min_line_m, max_known_overlap, max_turn_deg,
-#   max_outside_m, join_m, split_m, min_explored_fraction, window_m
+#   max_outside_m, join_m, split_m, min_explored_fraction, window_m,
+#   collinear_door_m (0 = off: the paper's lambda alone)
 # rooms:
 
 # grid_rooms: the second room detector, a watershed of the explored grid's clearance;

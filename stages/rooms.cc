@@ -84,6 +84,8 @@ void RoomsOptions::Validate() const {
   req(max_known_overlap > 0.0 && max_known_overlap <= 1.0, "max_known_overlap",
       "must be in (0, 1]");
   req(window_m >= 0.0 && window_m <= 1e4, "window_m", "must be in [0, 10000] m (0 = all)");
+  req(collinear_door_m == 0.0 || (collinear_door_m > doorway_m && collinear_door_m <= 10.0),
+      "collinear_door_m", "must be 0 (off) or in (doorway_m, 10] m");
 }
 
 double IntersectionAreaM2(const Ring2& a, const Ring2& b) {
@@ -105,6 +107,80 @@ const char* ToString(Room::Source s) {
     case Room::Source::kGridFinal: return "grid_final";
   }
   return "wall_loop";
+}
+
+void RoomDetector::AddCollinearDoors(std::vector<Segment2>* pieces,
+                                     std::vector<int>* piece_of) const {
+  constexpr double kOffsetM = 0.1;
+  const double cos_parallel = std::cos(10.0 * M_PI / 180.0);
+  const double lo = options_.doorway_m, hi = options_.collinear_door_m;
+  const int n = static_cast<int>(pieces->size());
+  // Piece ends by buckets of the widest door: the facing end of a partner is among
+  // those of the end's bucket and the eight around it.
+  auto bucket_of = [hi](const Vec2& p) {
+    return std::make_pair(static_cast<long long>(std::floor(p.x() / hi)),
+                          static_cast<long long>(std::floor(p.y() / hi)));
+  };
+  std::map<std::pair<long long, long long>, std::vector<int>> ends;  // 2 i + (end b)
+  for (int i = 0; i < n; ++i) {
+    ends[bucket_of((*pieces)[i].a)].push_back(2 * i);
+    ends[bucket_of((*pieces)[i].b)].push_back(2 * i + 1);
+  }
+  auto end_point = [&](int e) { return e % 2 ? (*pieces)[e / 2].b : (*pieces)[e / 2].a; };
+  // Does segment (p, q) cross a piece other than i and j (a wall inside the gap)?
+  auto blocked = [&](const Vec2& p, const Vec2& q, int i, int j) {
+    auto cross = [](const Vec2& u, const Vec2& v) { return u.x() * v.y() - u.y() * v.x(); };
+    for (int k = 0; k < n; ++k) {
+      if (k == i || k == j) continue;
+      const Segment2& s = (*pieces)[k];
+      const double d1 = cross(q - p, s.a - p), d2 = cross(q - p, s.b - p);
+      const double d3 = cross(s.b - s.a, p - s.a), d4 = cross(s.b - s.a, q - s.a);
+      if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return true;
+    }
+    return false;
+  };
+  std::vector<Segment2> doors;
+  for (int e = 0; e < 2 * n; ++e) {
+    const int i = e / 2;
+    const Segment2& si = (*pieces)[i];
+    const Vec2 p = end_point(e);
+    // The direction out of the wall at this end.
+    const Vec2 out_i = (e % 2 ? si.b - si.a : si.a - si.b).normalized();
+    const auto [bx, by] = bucket_of(p);
+    for (long long dy = -1; dy <= 1; ++dy)
+      for (long long dx = -1; dx <= 1; ++dx) {
+        const auto it = ends.find({bx + dx, by + dy});
+        if (it == ends.end()) continue;
+        for (int f : it->second) {
+          const int j = f / 2;
+          // Each pair once, and never two pieces of one line.
+          if (f <= e || j == i || (*piece_of)[j] == (*piece_of)[i]) continue;
+          const Segment2& sj = (*pieces)[j];
+          const Vec2 q = end_point(f);
+          const Vec2 out_j = (f % 2 ? sj.b - sj.a : sj.a - sj.b).normalized();
+          // Facing: each end points out towards the other, and the shorter wall lies on
+          // the longer one's line (a short jamb's own direction is too noisy to judge).
+          if (out_i.dot(-out_j) < cos_parallel) continue;
+          const bool i_longer = si.length() >= sj.length();
+          const Segment2& ref = i_longer ? si : sj;
+          const Segment2& other = i_longer ? sj : si;
+          const Vec2 dr = (ref.b - ref.a).normalized();
+          auto off = [&](const Vec2& x) {
+            const Vec2 r = x - ref.a;
+            return std::abs(r.x() * dr.y() - r.y() * dr.x());
+          };
+          if (off(other.a) > kOffsetM || off(other.b) > kOffsetM) continue;
+          const double gap = (q - p).dot(out_i);  // ahead of this end
+          if (gap <= lo || gap > hi) continue;
+          if (blocked(p, q, i, j)) continue;
+          doors.push_back({p, q});
+        }
+      }
+  }
+  for (const Segment2& d : doors) {
+    pieces->push_back(d);
+    piece_of->push_back(-1);
+  }
 }
 
 RoomDetector::RoomDetector(const RoomsOptions& options) : options_(options) {
@@ -145,6 +221,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     pieces.push_back({s.a + from * d, s.b});
     piece_of.push_back(i);
   }
+  if (options_.collinear_door_m > 0.0) AddCollinearDoors(&pieces, &piece_of);
   // Pieces on the boundary of a known room are spent: a wall face bounds one room (the
   // room next door sees the other face of the wall).
   auto on_known = [&](const Segment2& s) {
@@ -343,6 +420,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
             room->lines.clear();
             for (const Step& s : R) {
               const int orig = piece_of[order[s.line]];
+              if (orig < 0) continue;  // a collinear door, not a line of A
               if (room->lines.empty() || room->lines.back() != orig) room->lines.push_back(orig);
             }
             return true;

@@ -25,6 +25,12 @@ struct RoomsOptions {
   // robot (in x and in y), so that its cost does not grow with the building; larger
   // rooms are left to the grid detector. 0 = all of A.
   double window_m = 15.0;
+  // A gap wider than λ between the facing ends of two collinear wall lines (the shorter
+  // one's ends within 0.1 m of the longer one's line) and no wider than this
+  // is a doorway too: a double door (two 0.9 m leaves), or a wall stretch hidden behind
+  // furniture; an opening wider than that (an open-front cubicle) stays open. The walk
+  // may cross it. 0 = off: only λ joins lines (the paper).
+  double collinear_door_m = 1.8;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -40,6 +46,7 @@ struct RoomsOptions {
     v("split_m", split_m);
     v("min_explored_fraction", min_explored_fraction);
     v("window_m", window_m);
+    v("collinear_door_m", collinear_door_m);
   }
   void Validate() const;
 };
@@ -79,6 +86,10 @@ class RoomDetector {
   std::vector<Room> DetectAll(const std::vector<Segment2>& A) const;
 
  private:
+  // Appends a piece across every collinear door (RoomsOptions::collinear_door_m) with
+  // piece_of -1.
+  void AddCollinearDoors(std::vector<Segment2>* pieces, std::vector<int>* piece_of) const;
+
   RoomsOptions options_;
 };
 

@@ -59,12 +59,37 @@ TEST(RoomsTest, DoorNarrowerThanLambdaSeparatesTwoRooms) {
   EXPECT_LT(IntersectionAreaM2(rooms[0].polygon, rooms[1].polygon), 0.01);
 }
 
+// The paper's Algorithm 1 alone (no collinear doors): λ decides.
 TEST(RoomsTest, DoorWiderThanLambdaDoesNotCloseTheRoom) {
-  const auto alone = RoomDetector(RoomsOptions{}).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7));
+  RoomsOptions paper;
+  paper.collinear_door_m = 0.0;
+  const auto alone = RoomDetector(paper).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7));
   EXPECT_TRUE(alone.empty()) << "a 1.5 m gap is wider than the 1.0 m doorway length";
-  RoomsOptions wide;
+  RoomsOptions wide = paper;
   wide.doorway_m = 1.6;
   EXPECT_EQ(RoomDetector(wide).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7)).size(), 1u);
+}
+
+// A 1.6 m double door between two collinear stretches of wall: wider than λ (1.0 m), so
+// Algorithm 1 alone cannot close the room; with collinear_door_m 2.0 it can, and a 2.5 m
+// opening stays open.
+TEST(RoomsTest, ADoubleDoorInAStraightWallClosesTheRoomWithCollinearDoors) {
+  const auto door = RoomLines(0, 0, 5, 4, 1.2, 2.8);
+  RoomsOptions o;
+  o.collinear_door_m = 0.0;
+  EXPECT_TRUE(RoomDetector(o).DetectAll(door).empty());
+  o.collinear_door_m = 2.0;
+  const auto rooms = RoomDetector(o).DetectAll(door);
+  ASSERT_EQ(rooms.size(), 1u);
+  EXPECT_NEAR(rooms[0].area_m2, 20.0, 0.1);
+  EXPECT_EQ(rooms[0].lines.size(), 5u) << "the lines of A; the door is not one";
+  EXPECT_TRUE(RoomDetector(o).DetectAll(RoomLines(0, 0, 5, 4, 0.75, 3.25)).empty())
+      << "a 2.5 m opening is no door";
+  // Only collinear stretches: a wall that ends 1.6 m short of a perpendicular wall leaves
+  // the room open.
+  std::vector<Segment2> offset = door;
+  offset.back() = S(4.6, 2.8, 4.6, 3.95);  // the upper stretch 0.4 m inside the room
+  EXPECT_TRUE(RoomDetector(o).DetectAll(offset).empty());
 }
 
 TEST(RoomsTest, SmallLoopIsRejectedByMinimumArea) {
@@ -176,6 +201,9 @@ TEST(RoomsTest, RejectsBadOptions) {
   RoomsOptions o;
   o.doorway_m = 0;
   EXPECT_THROW(RoomDetector{o}, std::invalid_argument);
+  RoomsOptions narrow;
+  narrow.collinear_door_m = 0.5;  // not wider than λ
+  EXPECT_THROW(RoomDetector{narrow}, std::invalid_argument);
 }
 
 // Online, Algorithm 1 looks only near the robot: a room 100 m away is not searched (its

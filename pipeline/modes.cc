@@ -89,12 +89,22 @@ class RoomsMode : public ModePolicy {
         const auto [explored_m2, ep_then_m2] = it->second;
         if (explored_m2 + (area_m2 - ep_then_m2) < need_m2) return false;
       }
-      const double explored_m2 = s->ep.IntersectionAreaM2(loop);
-      if (explored_m2 < need_m2) {
+      auto remember_short = [&](double explored_m2) {
         if (short_of.size() >= ExplorerState::kMaxLoopsRemembered) short_of.clear();
         short_of[key] = {explored_m2, area_m2};
         return false;
-      }
+      };
+      // The grid's explored cells are EP rasterised: to within half a cell along the
+      // loop's outline (and EP's), what the exact intersection below would say, at a
+      // small part of its cost. A loop clearly short by them is turned down.
+      double perimeter_m = 0.0;
+      for (std::size_t i = 0; i < loop.size(); ++i)
+        perimeter_m += (loop[(i + 1) % loop.size()] - loop[i]).norm();
+      const double explored_at_most_m2 =
+          s->grid.ExploredAreaInsideM2(loop) + perimeter_m * s->grid.resolution_m();
+      if (explored_at_most_m2 < need_m2) return remember_short(explored_at_most_m2);
+      const double explored_m2 = s->ep.IntersectionAreaM2(loop);
+      if (explored_m2 < need_m2) return remember_short(explored_m2);
       return !check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1;
     };
     Room room;

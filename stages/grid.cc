@@ -205,12 +205,12 @@ double OccupancyGrid::RequiredClearanceM() const {
   return std::max(0.0, options_.robot_radius_m - options_.clearance_tolerance_m);
 }
 
-void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
+template <typename CellFn>
+void OccupancyGrid::ForEachCellInside(const std::vector<Ring2>& rings, CellFn&& fn) const {
   Eigen::AlignedBox2d box;
   for (const auto& r : rings)
     for (const auto& v : r) box.extend(v);
-  if (box.isEmpty()) return;
-  EnsureContains(box.min(), box.max());
+  if (box.isEmpty() || width_ == 0 || height_ == 0) return;
   const double res = options_.resolution_m;
   const int y0 = std::max(0, ToCell(box.min()).iy);
   const int y1 = std::min(height_ - 1, ToCell(box.max()).iy);
@@ -231,13 +231,30 @@ void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
       const int x0 = std::max(0, static_cast<int>(std::ceil((xs[i] - origin_.x()) / res - 0.5)));
       const int x1 =
           std::min(width_ - 1, static_cast<int>(std::floor((xs[i + 1] - origin_.x()) / res - 0.5)));
-      for (int ix = x0; ix <= x1; ++ix) {
-        std::uint8_t& f = flags_[static_cast<std::size_t>(iy) * width_ + ix];
-        Changed(f, f | kExplored, ix, iy);
-        f |= kExplored;
-      }
+      for (int ix = x0; ix <= x1; ++ix) fn(ix, iy);
     }
   }
+}
+
+void OccupancyGrid::MarkExplored(const std::vector<Ring2>& rings) {
+  Eigen::AlignedBox2d box;
+  for (const auto& r : rings)
+    for (const auto& v : r) box.extend(v);
+  if (box.isEmpty()) return;
+  EnsureContains(box.min(), box.max());
+  ForEachCellInside(rings, [this](int ix, int iy) {
+    std::uint8_t& f = flags_[static_cast<std::size_t>(iy) * width_ + ix];
+    Changed(f, f | kExplored, ix, iy);
+    f |= kExplored;
+  });
+}
+
+double OccupancyGrid::ExploredAreaInsideM2(const Ring2& ring) const {
+  std::size_t cells = 0;
+  ForEachCellInside({ring}, [&](int ix, int iy) {
+    cells += (flags_[static_cast<std::size_t>(iy) * width_ + ix] & kExplored) != 0;
+  });
+  return static_cast<double>(cells) * options_.resolution_m * options_.resolution_m;
 }
 
 void OccupancyGrid::MarkOccupied(const std::vector<Vec2>& points) {

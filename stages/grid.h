@@ -97,6 +97,9 @@ class OccupancyGrid {
     return static_cast<std::size_t>(c.iy) * width_ + c.ix;
   }
   std::size_t CountFlag(std::uint8_t flag) const;
+  // The area of the explored cells whose centres lie inside `ring`: EP's area inside it
+  // to within half a cell along both outlines (MarkExplored is given EP's polygons).
+  double ExploredAreaInsideM2(const Ring2& ring) const;
   // Cells whose clearance the last UpdateTraversable recomputed (for the benchmarks).
   std::size_t last_update_cells() const { return last_update_cells_; }
   std::size_t MemoryBytes() const {
@@ -111,6 +114,10 @@ class OccupancyGrid {
     void Extend(int x, int y);
   };
   void EnsureContains(const Vec2& min_world, const Vec2& max_world);
+  // Calls fn(ix, iy) for every cell of the grid whose centre is inside the rings
+  // (even-odd).
+  template <typename CellFn>
+  void ForEachCellInside(const std::vector<Ring2>& rings, CellFn&& fn) const;
   void Changed(std::uint8_t old_flags, std::uint8_t new_flags, int ix, int iy);
   // Recomputes the clearance of the cells of `r` from the occupied cells within
   // clearance_cap_m of it, and the traversable mask of `r`.

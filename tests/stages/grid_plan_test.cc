@@ -119,6 +119,19 @@ TEST(GridTest, MarksTheInsideOfAPolygonExplored) {
   EXPECT_EQ(g.CountFlag(OccupancyGrid::kExplored), 40u * 20u);
 }
 
+// What room detection asks of a loop: how much of it is explored. A triangle over a
+// 2 x 1 m explored strip, a 1 x 1 m explored square it cuts in half along its diagonal,
+// and unexplored space: 2 + 0.5 m^2, to within half a cell along the outlines.
+TEST(GridTest, TheExploredAreaInsideARingIsThatOfItsExploredCells) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {2, 0}, {2, 1}, {0, 1}}});
+  g.MarkExplored({{{0, 3}, {1, 3}, {1, 4}, {0, 4}}});
+  const Ring2 triangle = {{0, 0}, {4, 0}, {0, 4}};  // x + y <= 4
+  EXPECT_NEAR(g.ExploredAreaInsideM2(triangle), 2.5, 0.05);
+  // Off the grid: nothing.
+  EXPECT_EQ(g.ExploredAreaInsideM2({{100, 100}, {101, 100}, {101, 101}}), 0.0);
+}
+
 TEST(PlanTest, GoesAroundAWall) {
   const OccupancyGrid g = WalledGrid(4.0);
   PlanOptions known_only;  // through explored cells only: round the wall's top end

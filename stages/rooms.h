@@ -27,10 +27,11 @@ struct RoomsOptions {
   double window_m = 15.0;
   // A gap wider than λ between the facing ends of two collinear wall lines (the shorter
   // one's ends within 0.1 m of the longer one's line) and no wider than this
-  // is a doorway too: a double door (two 0.9 m leaves), or a wall stretch hidden behind
-  // furniture; an opening wider than that (an open-front cubicle) stays open. The walk
-  // may cross it. 0 = off: only λ joins lines (the paper).
-  double collinear_door_m = 1.8;
+  // is a doorway too: a double door, or a wall stretch hidden behind furniture; an
+  // opening wider than that (an open-front cubicle) stays open. The walk
+  // may cross it. 0 = off: only λ joins lines (the paper). configs/ipa_floorplans.yaml
+  // sets 1.8 m (two 0.9 m leaves).
+  double collinear_door_m = 0.0;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>

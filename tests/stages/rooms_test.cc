@@ -59,10 +59,9 @@ TEST(RoomsTest, DoorNarrowerThanLambdaSeparatesTwoRooms) {
   EXPECT_LT(IntersectionAreaM2(rooms[0].polygon, rooms[1].polygon), 0.01);
 }
 
-// The paper's Algorithm 1 alone (no collinear doors): λ decides.
+// The paper's Algorithm 1 alone (no collinear doors, the default): λ decides.
 TEST(RoomsTest, DoorWiderThanLambdaDoesNotCloseTheRoom) {
-  RoomsOptions paper;
-  paper.collinear_door_m = 0.0;
+  const RoomsOptions paper;
   const auto alone = RoomDetector(paper).DetectAll(RoomLines(0, 0, 5, 4, 1.2, 2.7));
   EXPECT_TRUE(alone.empty()) << "a 1.5 m gap is wider than the 1.0 m doorway length";
   RoomsOptions wide = paper;
@@ -76,9 +75,8 @@ TEST(RoomsTest, DoorWiderThanLambdaDoesNotCloseTheRoom) {
 TEST(RoomsTest, ADoubleDoorInAStraightWallClosesTheRoomWithCollinearDoors) {
   const auto door = RoomLines(0, 0, 5, 4, 1.2, 2.8);
   RoomsOptions o;
-  o.collinear_door_m = 0.0;
-  EXPECT_TRUE(RoomDetector(o).DetectAll(door).empty());
-  o.collinear_door_m = 2.0;
+  EXPECT_TRUE(RoomDetector(o).DetectAll(door).empty()) << "off by default";
+  o.collinear_door_m = 1.8;
   const auto rooms = RoomDetector(o).DetectAll(door);
   ASSERT_EQ(rooms.size(), 1u);
   EXPECT_NEAR(rooms[0].area_m2, 20.0, 0.1);

@@ -52,6 +52,35 @@ std::uint64_t LoopKey(const Ring2& loop) {
   return sum;
 }
 
+// Is at least min_fraction of `loop` inside EP? Exactly, by EP's intersection; but a loop
+// turned down before is not asked again until EP has grown by what it lacked (its
+// explored part cannot grow faster), and the grid's explored cells (EP rasterised, to
+// within half a cell along both outlines) turn down a loop clearly short at a small part
+// of the intersection's cost.
+bool EnoughExploredInside(const Ring2& loop, double min_fraction, ExplorerState* s) {
+  const double need_m2 = min_fraction * std::abs(SignedArea(loop));
+  const double ep_m2 = s->ep.AreaM2();
+  const std::uint64_t key = LoopKey(loop);
+  auto& short_of = s->loops_short_of_explored;
+  if (const auto it = short_of.find(key); it != short_of.end()) {
+    const auto [explored_m2, ep_then_m2] = it->second;
+    if (explored_m2 + (ep_m2 - ep_then_m2) < need_m2) return false;
+  }
+  auto remember_short = [&](double explored_m2) {
+    if (short_of.size() >= ExplorerState::kMaxLoopsRemembered) short_of.clear();
+    short_of[key] = {explored_m2, ep_m2};
+    return false;
+  };
+  double perimeter_m = 0.0;
+  for (std::size_t i = 0; i < loop.size(); ++i)
+    perimeter_m += (loop[(i + 1) % loop.size()] - loop[i]).norm();
+  const double explored_at_most_m2 =
+      s->grid.ExploredAreaInsideM2(loop) + perimeter_m * s->grid.resolution_m();
+  if (explored_at_most_m2 < need_m2) return remember_short(explored_at_most_m2);
+  const double explored_m2 = s->ep.IntersectionAreaM2(loop);
+  return explored_m2 >= need_m2 || remember_short(explored_m2);
+}
+
 class TwoDMode : public ModePolicy {};
 
 class RoomsMode : public ModePolicy {
@@ -81,31 +110,9 @@ class RoomsMode : public ModePolicy {
     // Nor where the grid sees more than one room inside the loop (one closed across an
     // aisle narrower than λ): the grid detector finds those rooms.
     const bool check_loops = st.options.grid_rooms.check_wall_loops;
-    auto explored_inside = [s, min_fraction, check_loops, area_m2, &st](const Ring2& loop) {
-      const double need_m2 = min_fraction * std::abs(SignedArea(loop));
-      const std::uint64_t key = LoopKey(loop);
-      auto& short_of = s->loops_short_of_explored;
-      if (const auto it = short_of.find(key); it != short_of.end()) {
-        const auto [explored_m2, ep_then_m2] = it->second;
-        if (explored_m2 + (area_m2 - ep_then_m2) < need_m2) return false;
-      }
-      auto remember_short = [&](double explored_m2) {
-        if (short_of.size() >= ExplorerState::kMaxLoopsRemembered) short_of.clear();
-        short_of[key] = {explored_m2, area_m2};
-        return false;
-      };
-      // The grid's explored cells are EP rasterised: to within half a cell along the
-      // loop's outline (and EP's), what the exact intersection below would say, at a
-      // small part of its cost. A loop clearly short by them is turned down.
-      double perimeter_m = 0.0;
-      for (std::size_t i = 0; i < loop.size(); ++i)
-        perimeter_m += (loop[(i + 1) % loop.size()] - loop[i]).norm();
-      const double explored_at_most_m2 =
-          s->grid.ExploredAreaInsideM2(loop) + perimeter_m * s->grid.resolution_m();
-      if (explored_at_most_m2 < need_m2) return remember_short(explored_at_most_m2);
-      const double explored_m2 = s->ep.IntersectionAreaM2(loop);
-      if (explored_m2 < need_m2) return remember_short(explored_m2);
-      return !check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1;
+    auto explored_inside = [s, min_fraction, check_loops, &st](const Ring2& loop) {
+      return EnoughExploredInside(loop, min_fraction, s) &&
+             (!check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1);
     };
     Room room;
     while (st.room_detector.DetectNear(s->walls.lines(), s->rooms, s->robot_xy, &room,

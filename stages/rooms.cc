@@ -60,6 +60,12 @@ double OverlapAreaM2(const Ring2& a, const Eigen::AlignedBox2d& a_box, const Rin
   return cv::countNonZero(both) * cell * cell;
 }
 
+// The square bucket of side `cell_m` that p falls in (hash grids of line ends).
+std::pair<long long, long long> BucketOf(const Vec2& p, double cell_m) {
+  return {static_cast<long long>(std::floor(p.x() / cell_m)),
+          static_cast<long long>(std::floor(p.y() / cell_m))};
+}
+
 // A line of A walked in a direction: entered at `in`, left at `out`.
 struct Step {
   int line;
@@ -117,10 +123,7 @@ void RoomDetector::AddCollinearDoors(std::vector<Segment2>* pieces,
   const int n = static_cast<int>(pieces->size());
   // Piece ends by buckets of the widest door: the facing end of a partner is among
   // those of the end's bucket and the eight around it.
-  auto bucket_of = [hi](const Vec2& p) {
-    return std::make_pair(static_cast<long long>(std::floor(p.x() / hi)),
-                          static_cast<long long>(std::floor(p.y() / hi)));
-  };
+  auto bucket_of = [hi](const Vec2& p) { return BucketOf(p, hi); };
   std::map<std::pair<long long, long long>, std::vector<int>> ends;  // 2 i + (end b)
   for (int i = 0; i < n; ++i) {
     ends[bucket_of((*pieces)[i].a)].push_back(2 * i);
@@ -267,10 +270,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
   // Lines by the buckets (λ square) their ends fall in: the lines adjacent to a point
   // are among those of its bucket and the eight around it.
   const double cell = options_.doorway_m;
-  auto bucket_of = [cell](const Vec2& p) {
-    return std::make_pair(static_cast<long long>(std::floor(p.x() / cell)),
-                          static_cast<long long>(std::floor(p.y() / cell)));
-  };
+  auto bucket_of = [cell](const Vec2& p) { return BucketOf(p, cell); };
   std::map<std::pair<long long, long long>, std::vector<int>> buckets;
   for (int j = 0; j < m; ++j) {
     const auto ba = bucket_of(seg(j).a), bb = bucket_of(seg(j).b);

@@ -169,7 +169,8 @@ Decision Explorer::ProcessScan(const Scan& input) {
   scan.T_world_sensor = registration.T_world_sensor;
   if (!registration.note.empty())
     note += ScanNote(scan.id, std::string("registration ") + ToString(registration.status) +
-                                  ", the reported pose kept: " + registration.note + "; ");
+                                  (registration.accepted() ? ": " : ", the reported pose kept: ") +
+                                  registration.note + "; ");
   timer.Lap("register");
   s_.store.Add(scan);
   // The stall guard counts scans taken on 2D goals in a row (a 3D view or a refused

@@ -184,6 +184,8 @@ void RegisterOptions::Validate() const {
                 "must be in [0, pi] rad");
   RequireOption(max_jump_rad_per_m >= 0.0 && max_jump_rad_per_m <= kPi,
                 "register.max_jump_rad_per_m", "must be in [0, pi] rad per m");
+  RequireOption(max_jump_rad_per_rad >= 0.0 && max_jump_rad_per_rad <= 1.0,
+                "register.max_jump_rad_per_rad", "must be in [0, 1] rad per rad turned");
   RequireOption(yaw_seeds >= 1 && yaw_seeds <= 72, "register.yaw_seeds", "must be in [1, 72]");
 }
 
@@ -403,8 +405,9 @@ RegisterResult Registration::Run(const Scan& scan) {
       !have_last_ ? T_reported : options_.odometry ? T_correction_ * T_reported : T_last_used_;
   r.T_world_seed = T_seed;
   r.T_world_sensor = T_seed;
-  const double driven_m =
-      have_last_ ? (T_last_reported_.inverse() * T_reported).translation().norm() : 0.0;
+  const Eigen::Isometry3d T_moved = T_last_reported_.inverse() * T_reported;
+  const double driven_m = have_last_ ? T_moved.translation().norm() : 0.0;
+  const double turned_rad = have_last_ ? RotationAngle(T_moved.linear()) : 0.0;
 
   auto finish = [&](const Eigen::Isometry3d& T_used) {
     const Eigen::Isometry3d delta = T_seed.inverse() * T_used;
@@ -473,7 +476,8 @@ RegisterResult Registration::Run(const Scan& scan) {
   // fine_correspondence_m settle it, so that the part of the scan new to the map, which
   // has no partner there, does not drag it. (Tried and measured worse on the office with
   // drift: a near-to-fine schedule competing with this one and with the seed, by the
-  // share of points within fine_correspondence_m of the map.)
+  // share of points within fine_correspondence_m of the map. It now runs only when this
+  // one's fit fails the checks: near_retry.)
   const bool ndt = options_.method == RegisterOptions::Method::kNdt;
   const double fine_m = options_.fine_correspondence_m;
   Aligner aligner(options_, source, target, target_normals);
@@ -488,40 +492,73 @@ RegisterResult Registration::Run(const Scan& scan) {
     }
     return fit;
   };
-  const Fit fit = run_schedule(
+  // A fit is checked: enough of the scan near the map, a small residual there, and (with
+  // odometry) a correction the odometry's error can explain. Returns the status and, when
+  // it is not kRegistered, why in words.
+  const double allowed_m = options_.max_jump_m + options_.max_jump_per_m * driven_m;
+  const double allowed_rad = options_.max_jump_rad + options_.max_jump_rad_per_m * driven_m +
+                             options_.max_jump_rad_per_rad * turned_rad;
+  auto check = [&](const Fit& fit, Score* score, std::string* why) {
+    if (!fit.converged) {
+      *why = "the fit did not converge";
+      return RegisterResult::Status::kNotConverged;
+    }
+    *score = ScoreFit(tree, *source, fit.T_world_sensor, options_.inlier_m);
+    const Eigen::Isometry3d delta = T_seed.inverse() * fit.T_world_sensor;
+    const double jump_m = delta.translation().norm();
+    const double jump_rad = RotationAngle(delta.linear());
+    char buf[200];
+    if (score->overlap < options_.min_overlap) {
+      std::snprintf(buf, sizeof(buf), "%.0f%% of the scan overlaps the map, less than %.0f%%",
+                    100.0 * score->overlap, 100.0 * options_.min_overlap);
+      *why = buf;
+      return RegisterResult::Status::kLowOverlap;
+    }
+    if (score->rmse_m > options_.max_rmse_m) {
+      std::snprintf(buf, sizeof(buf), "RMS distance %.3f m after the fit, more than %.3f m",
+                    score->rmse_m, options_.max_rmse_m);
+      *why = buf;
+      return RegisterResult::Status::kPoorFit;
+    }
+    if (options_.odometry && (jump_m > allowed_m || jump_rad > allowed_rad)) {
+      std::snprintf(buf, sizeof(buf),
+                    "the fit moves the pose %.2f m and %.1f deg from the odometry's, more than "
+                    "the %.2f m and %.1f deg %.1f m of driving and %.0f deg of turning can "
+                    "explain",
+                    jump_m, jump_rad / kDegToRad, allowed_m, allowed_rad / kDegToRad, driven_m,
+                    turned_rad / kDegToRad);
+      *why = buf;
+      return RegisterResult::Status::kJump;
+    }
+    return RegisterResult::Status::kRegistered;
+  };
+  Fit fit = run_schedule(
       ndt ? std::vector<double>{options_.max_correspondence_m}
           : std::vector<double>{options_.coarse_factor * options_.max_correspondence_m,
                                 options_.max_correspondence_m, fine_m});
-  if (!fit.converged) {
-    r.status = RegisterResult::Status::kNotConverged;
-    r.note = "the fit did not converge";
-    return finish(T_seed);
+  Score score;
+  std::string why;
+  r.status = check(fit, &score, &why);
+  // The coarse stage's wide pairs can pull a seed that was nearly right into a wrong
+  // alignment (a wall matched to the next one); such a fit fails the checks. The seed
+  // is then fitted again without it, from near to fine pairs, and that fit is used if it
+  // passes. (Refused, it would leave the next scans' seeds to the odometry alone.)
+  if (r.status != RegisterResult::Status::kRegistered && options_.near_retry && !ndt &&
+      options_.coarse_factor > 1.0) {
+    const Fit near_fit = run_schedule({options_.max_correspondence_m, fine_m});
+    Score near_score;
+    std::string near_why;
+    const RegisterResult::Status near_status = check(near_fit, &near_score, &near_why);
+    if (near_status == RegisterResult::Status::kRegistered) {
+      fit = near_fit;
+      score = near_score;
+      r.status = near_status;
+      r.note = "registered without the coarse stage (" + why + " with it)";
+    }
   }
-  const Score score = ScoreFit(tree, *source, fit.T_world_sensor, options_.inlier_m);
   r.overlap = score.overlap;
   r.rmse_m = score.rmse_m;
-  const Eigen::Isometry3d delta = T_seed.inverse() * fit.T_world_sensor;
-  const double jump_m = delta.translation().norm();
-  const double jump_rad = RotationAngle(delta.linear());
-  const double allowed_m = options_.max_jump_m + options_.max_jump_per_m * driven_m;
-  const double allowed_rad = options_.max_jump_rad + options_.max_jump_rad_per_m * driven_m;
-  char why[200];
-  if (r.overlap < options_.min_overlap) {
-    r.status = RegisterResult::Status::kLowOverlap;
-    std::snprintf(why, sizeof(why), "%.0f%% of the scan overlaps the map, less than %.0f%%",
-                  100.0 * r.overlap, 100.0 * options_.min_overlap);
-  } else if (r.rmse_m > options_.max_rmse_m) {
-    r.status = RegisterResult::Status::kPoorFit;
-    std::snprintf(why, sizeof(why), "RMS distance %.3f m after the fit, more than %.3f m", r.rmse_m,
-                  options_.max_rmse_m);
-  } else if (options_.odometry && (jump_m > allowed_m || jump_rad > allowed_rad)) {
-    r.status = RegisterResult::Status::kJump;
-    std::snprintf(why, sizeof(why),
-                  "the fit moves the pose %.2f m and %.1f deg from the odometry's, more than "
-                  "the %.2f m and %.1f deg %.1f m of driving can explain",
-                  jump_m, jump_rad / kDegToRad, allowed_m, allowed_rad / kDegToRad, driven_m);
-  } else {
-    r.status = RegisterResult::Status::kRegistered;
+  if (r.status == RegisterResult::Status::kRegistered) {
     r.median_distance_m = score.median_m;
     if (options_.odometry) T_correction_ = fit.T_world_sensor * T_reported.inverse();
     return finish(fit.T_world_sensor);

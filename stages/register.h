@@ -39,6 +39,12 @@ struct RegisterOptions {
   // fine_correspondence_m.
   double fine_correspondence_m = 0.1;
   double coarse_factor = 2.5;
+  // A fit that fails the checks below is tried once more from the seed without the
+  // coarse stage (its wide pairs can match a wall to the next one); that fit is used if
+  // it passes. On the office with drift (seed 1) this took the used poses' RMSE from
+  // 0.036 to 0.005 m, and a path on which 17 fits were refused in a row (0.59 m) to
+  // 0.005 m.
+  bool near_retry = true;
   int max_iterations = 50;           // of the fit
   double ndt_resolution_m = 1.0;     // NDT cell edge
   // The fit is accepted when, after it, at least min_overlap of the scan's points have a
@@ -50,11 +56,14 @@ struct RegisterOptions {
   double max_rmse_m = 0.12;
   // With odometry, the correction on top of the seed may be at most max_jump_m plus
   // max_jump_per_m for each metre driven since the last scan, and max_jump_rad plus
-  // max_jump_rad_per_m per metre: what the odometry's error can explain.
+  // max_jump_rad_per_m per metre and max_jump_rad_per_rad per radian turned: what the
+  // odometry's error can explain (a base's heading error grows with its turning as well
+  // as its driving).
   double max_jump_m = 0.3;
   double max_jump_per_m = 0.1;
   double max_jump_rad = 0.05;
   double max_jump_rad_per_m = 0.02;
+  double max_jump_rad_per_rad = 0.035;
   int yaw_seeds = 12;                // headings tried when odometry is false
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
@@ -69,6 +78,7 @@ struct RegisterOptions {
     v("max_correspondence_m", max_correspondence_m);
     v("fine_correspondence_m", fine_correspondence_m);
     v("coarse_factor", coarse_factor);
+    v("near_retry", near_retry);
     v("max_iterations", max_iterations);
     v("ndt_resolution_m", ndt_resolution_m);
     v("inlier_m", inlier_m);
@@ -78,6 +88,7 @@ struct RegisterOptions {
     v("max_jump_per_m", max_jump_per_m);
     v("max_jump_rad", max_jump_rad);
     v("max_jump_rad_per_m", max_jump_rad_per_m);
+    v("max_jump_rad_per_rad", max_jump_rad_per_rad);
     v("yaw_seeds", yaw_seeds);
   }
   void Validate() const;  // throws std::invalid_argument naming the field

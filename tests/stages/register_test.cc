@@ -60,6 +60,16 @@ RegisterOptions On() {
   return o;
 }
 
+// The fit of a scan taken at `T_true` and reported at `T_reported`, after a first scan
+// at `T_first` (exact) started the map.
+RegisterResult FitAfterOneScan(const test::BoxWorld& w, const RegisterOptions& o,
+                               const Eigen::Isometry3d& T_first, const Eigen::Isometry3d& T_true,
+                               const Eigen::Isometry3d& T_reported) {
+  Registration reg(o);
+  reg.Run(ScanAt(w, T_first, T_first, 0));
+  return reg.Run(ScanAt(w, T_true, T_reported, 1));
+}
+
 TEST(RegistrationTest, DisabledKeepsTheReportedPose) {
   Registration reg;  // enabled = false by default
   const Eigen::Isometry3d T = PoseAt(2, 2, 0.3);
@@ -123,6 +133,28 @@ TEST(RegistrationTest, AFitThatJumpsFartherThanTheOdometryCanExplainFallsBackToT
   EXPECT_TRUE(reg.correction().isApprox(Eigen::Isometry3d::Identity()));  // nothing learnt
 }
 
+// Turning in place, a base's heading error grows with the angle turned, not with a
+// distance: after a half turn the odometry may be 6 degrees off, which the bound for
+// 0 m of driving alone (2.9 degrees) would refuse as a jump.
+TEST(RegistrationTest, AHeadingErrorAfterAHalfTurnInPlaceIsWithinWhatTheOdometryCanExplain) {
+  const test::BoxWorld w = FurnishedRoom();
+  const Eigen::Isometry3d T_true = PoseAt(3, 2.5, kPi + 6 * kDegToRad);
+  const Eigen::Isometry3d T_reported = PoseAt(3, 2.5, kPi);
+  auto second_fit = [&](double per_rad) {
+    RegisterOptions o = On();
+    o.max_jump_rad_per_rad = per_rad;
+    return FitAfterOneScan(w, o, PoseAt(3, 2.5, 0), T_true, T_reported);
+  };
+  const RegisterResult by_distance_only = second_fit(0.0);
+  EXPECT_EQ(by_distance_only.status, RegisterResult::Status::kJump) << by_distance_only.note;
+  EXPECT_NE(by_distance_only.note.find("180 deg of turning"), std::string::npos)
+      << by_distance_only.note;
+  const RegisterResult r = second_fit(RegisterOptions{}.max_jump_rad_per_rad);
+  ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+  EXPECT_LT(std::abs(std::remainder(YawOf(r.T_world_sensor) - YawOf(T_true), 2 * kPi)),
+            0.2 * kDegToRad);
+}
+
 TEST(RegistrationTest, AScanOfSomewhereTheMapHasNotSeenFallsBackToTheSeed) {
   Registration reg(On());
   test::BoxWorld a = FurnishedRoom();
@@ -165,18 +197,25 @@ TEST(RegistrationTest, WithoutOdometryAHeadingSearchFindsAScanTurnedByAHundredDe
                    0.5 * kDegToRad);
 }
 
-// Two rooms behind a 0.12 m wall with a door: the first scan maps room A, the second is
-// taken in room B at its true pose. Room B's face of the wall lies 0.12 m from room A's;
-// a map that did not know which side a surface was seen from would pull the scan onto it.
-TEST(RegistrationTest, AScanFromTheNextRoomIsNotPulledOntoTheFarFaceOfTheWallBetween) {
+// Room A, x in [0, 5], and room B, x in [5.12, length_m], both 6 m deep, behind a
+// 0.12 m wall with a 0.9 m door (y in [2.6, 3.5]); a wardrobe in room A.
+test::BoxWorld TwoRoomsWithADoor(double length_m) {
   test::BoxWorld w;
-  w.room = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 6, 2.6));
+  w.room = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(length_m, 6, 2.6));
   w.solids = {
       Eigen::AlignedBox3d(Eigen::Vector3d(5, 0, 0), Eigen::Vector3d(5.12, 2.6, 2.6)),
       Eigen::AlignedBox3d(Eigen::Vector3d(5, 3.5, 0), Eigen::Vector3d(5.12, 6, 2.6)),
       Eigen::AlignedBox3d(Eigen::Vector3d(5, 2.6, 2.1), Eigen::Vector3d(5.12, 3.5, 2.6)),  // lintel
       Eigen::AlignedBox3d(Eigen::Vector3d(1, 4.5, 0), Eigen::Vector3d(2.2, 6, 2.0)),       // wardrobe
   };
+  return w;
+}
+
+// Two rooms behind a 0.12 m wall with a door: the first scan maps room A, the second is
+// taken in room B at its true pose. Room B's face of the wall lies 0.12 m from room A's;
+// a map that did not know which side a surface was seen from would pull the scan onto it.
+TEST(RegistrationTest, AScanFromTheNextRoomIsNotPulledOntoTheFarFaceOfTheWallBetween) {
+  const test::BoxWorld w = TwoRoomsWithADoor(10.0);
   Registration reg(On());
   reg.Run(ScanAt(w, PoseAt(2.5, 3.0, 0), PoseAt(2.5, 3.0, 0), 0));
   // Reported 8 cm and 2 degrees off, so that keeping the reported pose fails too.
@@ -186,6 +225,33 @@ TEST(RegistrationTest, AScanFromTheNextRoomIsNotPulledOntoTheFarFaceOfTheWallBet
   EXPECT_LT((r.T_world_sensor.translation() - T_true.translation()).norm(), 0.03)
       << (r.T_world_sensor.translation() - T_true.translation()).transpose() << " overlap "
       << r.overlap << " map " << r.map_points;
+}
+
+// The robot has driven through the door into room B: the local map holds room A (and
+// the door), the scan mostly room B, and the reported pose is 8 cm and 1 degree off.
+// The coarse stage's wide pairs match room B's walls to room A's and turn the scan by
+// 90 degrees, which the jump check refuses; fitted again from the same seed with near
+// pairs alone, the scan lands within a centimetre of its true pose.
+TEST(RegistrationTest, AFitTheCoarseStageTurnsAwayIsFittedAgainWithoutIt) {
+  test::BoxWorld w = TwoRoomsWithADoor(12.0);
+  w.solids.push_back(Eigen::AlignedBox3d(Eigen::Vector3d(9, 0.5, 0),
+                                         Eigen::Vector3d(10.5, 1.5, 1.8)));  // in room B
+  const Eigen::Isometry3d T_true = PoseAt(6.0, 3.0, 0.05);
+  const Eigen::Isometry3d T_reported = PoseAt(6.06, 3.05, 0.05 + 1 * kDegToRad);
+  auto second_fit = [&](bool near_retry) {
+    RegisterOptions o = On();
+    o.near_retry = near_retry;
+    return FitAfterOneScan(w, o, PoseAt(2.5, 3.0, 0), T_true, T_reported);
+  };
+  const RegisterResult refused = second_fit(false);
+  EXPECT_EQ(refused.status, RegisterResult::Status::kJump) << refused.note;
+  EXPECT_TRUE(refused.T_world_sensor.isApprox(T_reported, 1e-9));
+
+  const RegisterResult r = second_fit(true);
+  ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+  EXPECT_LT((r.T_world_sensor.translation() - T_true.translation()).norm(), 0.01);
+  EXPECT_LT(std::abs(YawOf(r.T_world_sensor) - YawOf(T_true)), 0.2 * kDegToRad);
+  EXPECT_NE(r.note.find("without the coarse stage"), std::string::npos) << r.note;
 }
 
 // A local map thinned to 1,000 points leaves point-to-plane steps with too few pairs, or

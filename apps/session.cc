@@ -331,6 +331,11 @@ void Session::Finish(const std::string& status, double path_length_m) {
     if (!report_.registration_status.empty()) {
       io::WriteKittiPoses(folder_->ModelPath("poses_registered.txt"), report_.poses_used);
       report_.files["poses_registered"] = "model/poses_registered.txt";
+      if (!reference_poses_.empty()) {  // beside them, what they are measured against
+        const std::string name = "poses_" + reference_name_;
+        io::WriteKittiPoses(folder_->ModelPath(name + ".txt"), reference_poses_);
+        report_.files[name] = "model/" + name + ".txt";
+      }
     }
     if (session_.pose_figure) WritePoseFigure();
   } catch (const std::runtime_error& err) {

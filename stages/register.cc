@@ -493,69 +493,67 @@ RegisterResult Registration::Run(const Scan& scan) {
     return fit;
   };
   // A fit is checked: enough of the scan near the map, a small residual there, and (with
-  // odometry) a correction the odometry's error can explain. Returns the status and, when
-  // it is not kRegistered, why in words.
+  // odometry) a correction the odometry's error can explain; `why` says what failed.
   const double allowed_m = options_.max_jump_m + options_.max_jump_per_m * driven_m;
   const double allowed_rad = options_.max_jump_rad + options_.max_jump_rad_per_m * driven_m +
                              options_.max_jump_rad_per_rad * turned_rad;
-  auto check = [&](const Fit& fit, Score* score, std::string* why) {
-    if (!fit.converged) {
-      *why = "the fit did not converge";
-      return RegisterResult::Status::kNotConverged;
-    }
-    *score = ScoreFit(tree, *source, fit.T_world_sensor, options_.inlier_m);
+  struct Checked {
+    RegisterResult::Status status = RegisterResult::Status::kNotConverged;
+    Score score;
+    std::string why = "the fit did not converge";
+  };
+  auto check = [&](const Fit& fit) {
+    Checked c;
+    if (!fit.converged) return c;
+    c.score = ScoreFit(tree, *source, fit.T_world_sensor, options_.inlier_m);
     const Eigen::Isometry3d delta = T_seed.inverse() * fit.T_world_sensor;
     const double jump_m = delta.translation().norm();
     const double jump_rad = RotationAngle(delta.linear());
     char buf[200];
-    if (score->overlap < options_.min_overlap) {
+    buf[0] = '\0';
+    if (c.score.overlap < options_.min_overlap) {
+      c.status = RegisterResult::Status::kLowOverlap;
       std::snprintf(buf, sizeof(buf), "%.0f%% of the scan overlaps the map, less than %.0f%%",
-                    100.0 * score->overlap, 100.0 * options_.min_overlap);
-      *why = buf;
-      return RegisterResult::Status::kLowOverlap;
-    }
-    if (score->rmse_m > options_.max_rmse_m) {
+                    100.0 * c.score.overlap, 100.0 * options_.min_overlap);
+    } else if (c.score.rmse_m > options_.max_rmse_m) {
+      c.status = RegisterResult::Status::kPoorFit;
       std::snprintf(buf, sizeof(buf), "RMS distance %.3f m after the fit, more than %.3f m",
-                    score->rmse_m, options_.max_rmse_m);
-      *why = buf;
-      return RegisterResult::Status::kPoorFit;
-    }
-    if (options_.odometry && (jump_m > allowed_m || jump_rad > allowed_rad)) {
+                    c.score.rmse_m, options_.max_rmse_m);
+    } else if (options_.odometry && (jump_m > allowed_m || jump_rad > allowed_rad)) {
+      c.status = RegisterResult::Status::kJump;
       std::snprintf(buf, sizeof(buf),
                     "the fit moves the pose %.2f m and %.1f deg from the odometry's, more than "
                     "the %.2f m and %.1f deg %.1f m of driving and %.0f deg of turning can "
                     "explain",
                     jump_m, jump_rad / kDegToRad, allowed_m, allowed_rad / kDegToRad, driven_m,
                     turned_rad / kDegToRad);
-      *why = buf;
-      return RegisterResult::Status::kJump;
+    } else {
+      c.status = RegisterResult::Status::kRegistered;
     }
-    return RegisterResult::Status::kRegistered;
+    c.why = buf;
+    return c;
   };
   Fit fit = run_schedule(
       ndt ? std::vector<double>{options_.max_correspondence_m}
           : std::vector<double>{options_.coarse_factor * options_.max_correspondence_m,
                                 options_.max_correspondence_m, fine_m});
-  Score score;
-  std::string why;
-  r.status = check(fit, &score, &why);
+  Checked checked = check(fit);
   // The coarse stage's wide pairs can pull a seed that was nearly right into a wrong
   // alignment (a wall matched to the next one); such a fit fails the checks. The seed
   // is then fitted again without it, from near to fine pairs, and that fit is used if it
   // passes. (Refused, it would leave the next scans' seeds to the odometry alone.)
-  if (r.status != RegisterResult::Status::kRegistered && options_.near_retry && !ndt &&
+  if (checked.status != RegisterResult::Status::kRegistered && options_.near_retry && !ndt &&
       options_.coarse_factor > 1.0) {
     const Fit near_fit = run_schedule({options_.max_correspondence_m, fine_m});
-    Score near_score;
-    std::string near_why;
-    const RegisterResult::Status near_status = check(near_fit, &near_score, &near_why);
-    if (near_status == RegisterResult::Status::kRegistered) {
+    Checked near_checked = check(near_fit);
+    if (near_checked.status == RegisterResult::Status::kRegistered) {
+      r.note = "registered without the coarse stage (" + checked.why + " with it)";
       fit = near_fit;
-      score = near_score;
-      r.status = near_status;
-      r.note = "registered without the coarse stage (" + why + " with it)";
+      checked = std::move(near_checked);
     }
   }
+  r.status = checked.status;
+  const Score& score = checked.score;
   r.overlap = score.overlap;
   r.rmse_m = score.rmse_m;
   if (r.status == RegisterResult::Status::kRegistered) {
@@ -563,7 +561,7 @@ RegisterResult Registration::Run(const Scan& scan) {
     if (options_.odometry) T_correction_ = fit.T_world_sensor * T_reported.inverse();
     return finish(fit.T_world_sensor);
   }
-  r.note = why;
+  r.note = checked.why;
   return finish(T_seed);
 }
 

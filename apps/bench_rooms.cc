@@ -138,6 +138,8 @@ struct Row {
   double explored_fraction = 0.0;   // explored / reachable free area
   std::vector<double> rooms_ms;     // room detection's time, one per scan
   sim::SegmentationScore score;
+  // Recall over the true rooms the robot could enter at all (RoomsConnectedToStart).
+  sim::RecallOver reachable;
   Json json;
 };
 
@@ -226,6 +228,10 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   for (const Room& r : report.rooms) polygons.push_back(r.polygon);
   const sim::LabelImage detected = sim::RasterizeRooms(polygons, plain.width, plain.height, res);
   row->score = sim::Score(detected, truth, free_mask);
+  const std::vector<char> reachable = sim::RoomsConnectedToStart(
+      truth, free_mask, plain.height - 1 - static_cast<int>(std::floor(outcome.world_start.y_m / res)),
+      static_cast<int>(std::floor(outcome.world_start.x_m / res)));
+  row->reachable = sim::MeanRecallOver(row->score, reachable);
   row->status = report.status;
   row->scans = report.scans;
   row->explored_fraction = report.reachable_free_area_m2 > 0
@@ -278,7 +284,8 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
                   {"detected_match", m.match},
                   {"overlap_m2", m.overlap_px * px_m2},
                   {"recall", m.ratio},
-                  {"iou", m.iou}});
+                  {"iou", m.iou},
+                  {"reachable", reachable[static_cast<std::size_t>(m.label)] != 0}});
   }
   j["detected"] = det;
   j["truth"] = gt;
@@ -298,6 +305,8 @@ Json RowJson(const Row& r) {
   j["gt_rooms"] = r.score.gt_rooms;
   const std::vector<double> v = ScoreValues(r.score);
   for (std::size_t k = 0; k < v.size(); ++k) j[kScoreKeys[k]] = v[k];
+  j["gt_rooms_reachable"] = r.reachable.rooms;
+  j["recall_room_mean_reachable"] = r.reachable.recall_room_mean;
   for (const auto& [k, val] : r.json.items()) j[k] = val;
   return j;
 }
@@ -306,8 +315,8 @@ Json RowJson(const Row& r) {
 template <typename Keep>
 Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) {
   std::vector<double> sum(std::size(kScoreKeys), 0.0);
-  int n = 0, det = 0, gt = 0, scans = 0;
-  double time_s = 0.0, explored = 0.0;
+  int n = 0, det = 0, gt = 0, gt_reachable = 0, scans = 0;
+  double time_s = 0.0, explored = 0.0, recall_reachable = 0.0;
   std::vector<double> rooms_ms;
   for (const Row& r : rows) {
     if (r.status == "error" || !keep(r)) continue;
@@ -317,6 +326,8 @@ Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) 
     for (std::size_t k = 0; k < v.size(); ++k) sum[k] += v[k];
     det += r.score.detected_rooms;
     gt += r.score.gt_rooms;
+    gt_reachable += r.reachable.rooms;
+    recall_reachable += r.reachable.recall_room_mean;
     scans += r.scans;
     time_s += r.time_s;
     ++n;
@@ -327,6 +338,8 @@ Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) 
   for (std::size_t k = 0; k < sum.size(); ++k) j[kScoreKeys[k]] = n ? sum[k] / n : 0.0;
   j["detected_rooms_total"] = det;
   j["gt_rooms_total"] = gt;
+  j["gt_rooms_reachable_total"] = gt_reachable;
+  j["recall_room_mean_reachable"] = n ? recall_reachable / n : 0.0;  // mean of the maps' means
   j["scans_mean"] = n ? static_cast<double>(scans) / n : 0.0;
   j["time_s_total"] = time_s;
   j["explored_fraction"] = n ? explored / n : 0.0;
@@ -336,10 +349,11 @@ Json MeanJson(const std::vector<Row>& rows, const std::string& name, Keep keep) 
 }
 
 std::string TableHeader() {
-  char buf[200];
-  std::snprintf(buf, sizeof(buf), "%-22s %-10s %5s %-9s %6s %4s %4s %7s %7s %7s %7s %7s %9s %8s",
-                "map", "variant", "scans", "status", "expl%", "det", "gt", "P_room", "P_pix",
-                "R_room", "R_pix", "IoU", "rooms_ms", "time_s");
+  char buf[220];
+  std::snprintf(buf, sizeof(buf),
+                "%-22s %-10s %5s %-9s %6s %4s %4s %7s %7s %7s %7s %7s %7s %9s %8s", "map",
+                "variant", "scans", "status", "expl%", "det", "gt", "P_room", "P_pix", "R_room",
+                "R_reach", "R_pix", "IoU", "rooms_ms", "time_s");
   return buf;
 }
 
@@ -349,11 +363,12 @@ std::string TableRow(const Row& r) {
   const std::string rooms_ms = Fmt("%.0f", Quantile(r.rooms_ms, 0.5)) + "/" +
                                Fmt("%.0f", Quantile(r.rooms_ms, 0.95));
   std::snprintf(buf, sizeof(buf),
-                "%-22s %-10s %5d %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
+                "%-22s %-10s %5d %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
                 r.job.name.c_str(), r.job.variant.c_str(), r.scans, r.status.c_str(),
                 100.0 * r.explored_fraction, s.detected_rooms, s.gt_rooms,
-                s.precision_room_mean, s.precision_pixel, s.recall_room_mean, s.recall_pixel,
-                s.mean_iou, rooms_ms.c_str(), r.time_s);
+                s.precision_room_mean, s.precision_pixel, s.recall_room_mean,
+                r.reachable.recall_room_mean, s.recall_pixel, s.mean_iou, rooms_ms.c_str(),
+                r.time_s);
   return buf;
 }
 
@@ -362,13 +377,14 @@ std::string MeanRow(const Json& m, const std::string& variant) {
   const std::string rooms_ms = Fmt("%.0f", m["rooms_ms_median"].get<double>()) + "/" +
                                Fmt("%.0f", m["rooms_ms_p95"].get<double>());
   std::snprintf(buf, sizeof(buf),
-                "%-22s %-10s %5.0f %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
+                "%-22s %-10s %5.0f %-9s %6.1f %4d %4d %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %9s %8.1f",
                 ("mean (" + std::to_string(m["maps"].get<int>()) + " maps)").c_str(),
                 variant.c_str(), m["scans_mean"].get<double>(), "",
                 100.0 * m["explored_fraction"].get<double>(),
                 m["detected_rooms_total"].get<int>(), m["gt_rooms_total"].get<int>(),
                 m["precision_room_mean"].get<double>(), m["precision_pixel"].get<double>(),
-                m["recall_room_mean"].get<double>(), m["recall_pixel"].get<double>(),
+                m["recall_room_mean"].get<double>(), m["recall_room_mean_reachable"].get<double>(),
+                m["recall_pixel"].get<double>(),
                 m["mean_iou"].get<double>(), rooms_ms.c_str(), m["time_s_total"].get<double>());
   return buf;
 }
@@ -422,7 +438,10 @@ int Run(const BenchArgs& a) {
       "overlaps most (precision = overlap / detected area), each ground-truth room to the "
       "detected room it overlaps most (recall = overlap / true area, IoU with that room); "
       "room means and pixel-pooled sums; pixels counted only where the plain map is free "
-      "(> 250); ground-truth regions of <= 100 px dropped";
+      "(> 250); ground-truth regions of <= 100 px dropped. recall_room_mean_reachable: the same "
+      "recall averaged only over the ground-truth rooms with a free pixel 4-connected to the "
+      "robot's start through free pixels (rooms no robot could enter, such as scan wedges "
+      "outside the walls, left out); recall_room_mean counts every room";
   j["min_gt_pixels"] = kMinGtPixels;
   Json maps = Json::array();
   for (const Row& r : rows) maps.push_back(RowJson(r));
@@ -450,7 +469,8 @@ int Run(const BenchArgs& a) {
   for (const auto& [variant, m] : by_variant.items()) std::cout << MeanRow(m, variant) << "\n";
   if (by_variant.size() > 1) std::cout << MeanRow(j["mean"], "all") << "\n";
   // Published figures on the 20 IPA maps (offline, on the complete map), for comparison:
-  std::cout << "published (offline, complete maps; room means P / R):\n"
+  std::cout << "R_reach: recall over the true rooms connected to the start (any gap width)\n"
+               "published (offline, complete maps; room means P / R):\n"
                "  ROSE2 (Luperto et al. 2022)     plain 0.933 / 0.976   furnished 0.935 / 0.910\n"
                "  Voronoi (Bormann et al. 2016)   plain 0.948 / 0.950   furnished 0.945 / 0.866\n";
   std::cout << "\nresults: " << out.string() << "\nfigures: " << figures_dir.string() << "/\n"

@@ -236,6 +236,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
 
   ExploreOutcome out;
   out.run_dir = args.out_dir;
+  out.world_start = world.start;
   sim::Scanner scanner(world.mesh, options.sensor, args.seed);
   sim::RobotOptions robot_options;
   robot_options.radius_m = options.grid.robot_radius_m;

@@ -49,6 +49,7 @@ struct ExploreArgs {
 struct ExploreOutcome {
   io::RunReport report;
   std::string run_dir;
+  Pose2 world_start;  // where the world put the robot (true frame)
 };
 
 // Runs the loop scan -> decide -> drive until done or max_scans. Progress lines

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -333,6 +334,50 @@ void WriteRoomsPicture(const std::string& path, const GrayImage& map, const Labe
     throw std::runtime_error(path + ": cannot write the picture: " + e.what());
   }
   if (!ok) throw std::runtime_error(path + ": cannot write the picture");
+}
+
+std::vector<char> RoomsConnectedToStart(const LabelImage& truth,
+                                        const std::vector<std::uint8_t>& free_mask,
+                                        int start_row, int start_col) {
+  const int w = truth.width, h = truth.height;
+  CheckSize("truth labels", truth.labels.size(), w, h);
+  CheckSize("free mask", free_mask.size(), w, h);
+  std::vector<char> reached(static_cast<std::size_t>(std::max(truth.count, 0)) + 1, 0);
+  if (start_row < 0 || start_row >= h || start_col < 0 || start_col >= w) return reached;
+  auto index = [w](int r, int c) { return static_cast<std::size_t>(r) * w + c; };
+  if (!free_mask[index(start_row, start_col)]) return reached;
+  std::vector<char> seen(free_mask.size(), 0);
+  std::deque<std::pair<int, int>> queue{{start_row, start_col}};
+  seen[index(start_row, start_col)] = 1;
+  while (!queue.empty()) {  // each pixel enters once: bounded by the image
+    const auto [r, c] = queue.front();
+    queue.pop_front();
+    const int label = truth.labels[index(r, c)];
+    if (label > 0 && label <= truth.count) reached[static_cast<std::size_t>(label)] = 1;
+    const int nr[4] = {r + 1, r - 1, r, r}, nc[4] = {c, c, c + 1, c - 1};
+    for (int k = 0; k < 4; ++k) {
+      if (nr[k] < 0 || nr[k] >= h || nc[k] < 0 || nc[k] >= w) continue;
+      const std::size_t i = index(nr[k], nc[k]);
+      if (!free_mask[i] || seen[i]) continue;
+      seen[i] = 1;
+      queue.emplace_back(nr[k], nc[k]);
+    }
+  }
+  return reached;
+}
+
+RecallOver MeanRecallOver(const SegmentationScore& score, const std::vector<char>& keep) {
+  RecallOver out;
+  double sum = 0.0;
+  for (const RoomMatch& m : score.truth) {
+    if (m.label < 0 || static_cast<std::size_t>(m.label) >= keep.size() ||
+        !keep[static_cast<std::size_t>(m.label)])
+      continue;
+    sum += m.ratio;
+    ++out.rooms;
+  }
+  if (out.rooms > 0) out.recall_room_mean = sum / out.rooms;
+  return out;
 }
 
 }  // namespace roomex::sim

@@ -95,6 +95,23 @@ struct SegmentationScore {
 SegmentationScore Score(const LabelImage& detected, const LabelImage& truth,
                         const std::vector<std::uint8_t>& free_mask);
 
+// The true rooms an explorer starting at pixel (start_row, start_col) could enter at all:
+// a room counts when one of its free pixels is 4-connected to the start through pixels
+// of `free_mask` (a point robot, through gaps of any width, so every room a robot could
+// enter counts). Returns one flag per label 0..truth.count (entry 0 unused); all false
+// when the start pixel is outside the image or not free. Sizes as for Score.
+std::vector<char> RoomsConnectedToStart(const LabelImage& truth,
+                                        const std::vector<std::uint8_t>& free_mask,
+                                        int start_row, int start_col);
+
+// The mean recall over the true rooms of `score` whose flag in `keep` (indexed by label)
+// is set, and how many those are; 0 when none is.
+struct RecallOver {
+  double recall_room_mean = 0.0;
+  int rooms = 0;
+};
+RecallOver MeanRecallOver(const SegmentationScore& score, const std::vector<char>& keep);
+
 // A picture of a segmentation result, written as PNG (OpenCV): the non-free pixels of
 // `map` in its own grey (darkened), free pixels white, true rooms in light pastel colours, detected
 // rooms as a translucent fill (on free pixels) and an outline (`polygons`, world frame, drawn with

@@ -134,6 +134,35 @@ TEST(RoomScore, UnmatchedRoomsScoreZero) {
   EXPECT_EQ(s.truth[1].iou, 0.0);
 }
 
+// Three true rooms side by side; a wall column (not free) cuts the third off from the
+// start, and a one-pixel gap in the first wall joins the second. Only the first two can
+// be entered; the mean recall over them leaves the unreachable third out.
+TEST(RoomScore, RoomsBehindAClosedWallAreNotReachableAndLeaveTheReachableRecall) {
+  const int w = 30, h = 10;
+  const LabelImage truth = Columns(w, h, {{0, 8, 1}, {10, 18, 2}, {20, 29, 3}});
+  std::vector<std::uint8_t> free_mask = AllFree(w, h);
+  for (int r = 0; r < h; ++r) {
+    free_mask[static_cast<std::size_t>(r) * w + 9] = r == 4 ? 1 : 0;  // a gap of one pixel
+    free_mask[static_cast<std::size_t>(r) * w + 19] = 0;              // closed
+  }
+  const std::vector<char> reach = RoomsConnectedToStart(truth, free_mask, 5, 2);
+  ASSERT_EQ(reach.size(), 4u);
+  EXPECT_TRUE(reach[1]);
+  EXPECT_TRUE(reach[2]);
+  EXPECT_FALSE(reach[3]);
+  // Detected: room 1 exactly, half of room 2, nothing of room 3.
+  const LabelImage detected = Columns(w, h, {{0, 8, 1}, {10, 13, 2}});
+  const SegmentationScore s = Score(detected, truth, free_mask);
+  const RecallOver r = MeanRecallOver(s, reach);
+  EXPECT_EQ(r.rooms, 2);
+  EXPECT_NEAR(r.recall_room_mean, (1.0 + 40.0 / 90.0) / 2.0, kEps);
+  EXPECT_NEAR(s.recall_room_mean, (1.0 + 40.0 / 90.0 + 0.0) / 3.0, kEps);
+  // A start on a wall, or off the image, reaches nothing.
+  for (const char f : RoomsConnectedToStart(truth, free_mask, 0, 19)) EXPECT_FALSE(f);
+  for (const char f : RoomsConnectedToStart(truth, free_mask, -1, 2)) EXPECT_FALSE(f);
+  EXPECT_EQ(MeanRecallOver(s, {}).rooms, 0);
+}
+
 TEST(RoomScore, NothingDetected) {
   const int w = 20, h = 10;
   const LabelImage truth = Columns(w, h, {{0, 9, 1}});

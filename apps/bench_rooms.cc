@@ -46,6 +46,7 @@ struct BenchArgs {
   bool furnitures = true;
   bool keep_runs = false;
   bool quiet = false;
+  unsigned start_seed = 0;  // 0: each map's own start; else a random start per map
 };
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
@@ -171,6 +172,12 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
     sim::FloorPlanOptions o;
     o.free_threshold = kFreeThreshold;
     o.furniture_blobs = job.variant == "furnitures";
+    if (a.start_seed != 0) {
+      // One start per map and seed, the same on every machine (FNV-1a of the map's key).
+      std::uint32_t h = 2166136261u ^ a.start_seed;
+      for (const char ch : job.Key()) h = (h ^ static_cast<unsigned char>(ch)) * 16777619u;
+      o.random_start_seed = h == 0 ? 1 : h;
+    }
     return o;
   }();
   const double res = floor_plan.resolution_m;
@@ -262,6 +269,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   j["reachable_free_area_m2"] = report.reachable_free_area_m2;
   j["explored_outside_rooms_m2"] = report.explored_outside_rooms_m2;  // in no room at the end
   j["path_length_m"] = report.path_length_m;
+  j["start_xy_m"] = {outcome.world_start.x_m, outcome.world_start.y_m};
   j["figure"] = figure.string();
   if (!temp_run) j["run_dir"] = ea.out_dir;
   Json det = Json::array();
@@ -433,6 +441,7 @@ int Run(const BenchArgs& a) {
   j["dir"] = a.dir;
   j["config"] = config;
   if (a.max_scans) j["max_scans"] = *a.max_scans;
+  if (a.start_seed) j["start_seed"] = a.start_seed;
   j["scoring"] =
       "Bormann et al. 2016 / ROSE2: each detected room is matched to the ground-truth room it "
       "overlaps most (precision = overlap / detected area), each ground-truth room to the "
@@ -509,6 +518,10 @@ int BenchRooms(int argc, char** argv) {
       .Switch("--no-furnitures", "skip the _furnitures variants", &a.furnitures, false)
       .Switch("--keep-runs", "keep each exploration's run folder in <FILE stem>_runs/",
               &a.keep_runs)
+      .Int("--start-seed", "S",
+           "start each map at a random spot with room for the robot (drawn with S and the "
+           "map's name) instead of its most open spot",
+           1, 1000000, &a.start_seed)
       .Switch("--quiet", "no per-scan progress lines", &a.quiet);
   try {
     if (!f.Parse(argc, argv, 3)) return 0;

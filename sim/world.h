@@ -29,6 +29,12 @@ struct FloorPlanOptions {
   double furniture_max_area_m2 = 2.0;  // blobs up to this area are furniture
   double furniture_height_m = 0.75;    // furniture is extruded to this
   bool floor_and_ceiling = true;  // add floor and ceiling planes
+  // Where the robot starts. 0: the free pixel farthest from obstacles in the largest free
+  // region (see sim/world_png.cc). Otherwise a free pixel of that region drawn at random
+  // with this seed among those at least start_clearance_m from any wall or furniture:
+  // a robot may start anywhere it fits, among furniture too.
+  unsigned random_start_seed = 0;
+  double start_clearance_m = 0.45;
 };
 // An OctoMap (.bt/.ot) as a world. The heights are above the floor the loader finds; the
 // body band and radius should match the sim::RobotOptions the world is driven with.

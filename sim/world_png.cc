@@ -11,6 +11,7 @@
 #include <map>
 #include <cstring>
 #include <fstream>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -36,6 +37,8 @@ void Validate(const std::string& path, const FloorPlanOptions& o) {
     }
     if (!(o.furniture_max_area_m2 >= 0.0)) fail("furniture_max_area_m2 must be >= 0");
   }
+  if (!(o.start_clearance_m > 0.0) || !std::isfinite(o.start_clearance_m))
+    fail("start_clearance_m must be > 0");
 }
 
 // Per pixel: 0 free, 1 wall, 2 furniture.
@@ -112,8 +115,10 @@ void Extrude(const cv::Mat1b& cls, const FloorPlanOptions& o, TriangleMesh* mesh
 }
 
 // The free pixel farthest from obstacles in the largest free region (preferring regions
-// that do not touch the image border, which in a floor plan is usually the outside).
-Pose2 ChooseStart(const std::string& path, const cv::Mat1b& cls, double res) {
+// that do not touch the image border, which in a floor plan is usually the outside), or
+// with a random_start_seed a random pixel of that region with the start clearance.
+Pose2 ChooseStart(const std::string& path, const cv::Mat1b& cls, const FloorPlanOptions& o) {
+  const double res = o.resolution_m;
   cv::Mat1b free_mask = cls == 0;
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(free_mask, labels, stats, centroids, 4, CV_32S);
@@ -141,10 +146,32 @@ Pose2 ChooseStart(const std::string& path, const cv::Mat1b& cls, double res) {
       if (labels.at<int>(r, c) == best) max_d = std::max(max_d, dist(r, c));
     }
   }
-  const double cx = centroids.at<double>(best, 0), cy = centroids.at<double>(best, 1);
   int best_r = -1, best_c = -1;
+  if (o.random_start_seed != 0) {
+    // Uniform over the pixels that qualify, without listing them: count, then draw the
+    // k-th (std::mt19937's sequence is specified, so a seed gives the same start anywhere).
+    const float min_d = static_cast<float>(o.start_clearance_m / res);
+    auto qualifies = [&](int r, int c) { return labels.at<int>(r, c) == best && dist(r, c) >= min_d; };
+    long count = 0;
+    for (int r = 0; r < cls.rows; ++r)
+      for (int c = 0; c < cls.cols; ++c) count += qualifies(r, c);
+    if (count == 0)
+      throw std::runtime_error(path + ": no free pixel has the start clearance of " +
+                               std::to_string(o.start_clearance_m) + " m");
+    std::mt19937 rng(o.random_start_seed);
+    long k = static_cast<long>(rng() % static_cast<unsigned long>(count));
+    for (int r = 0; r < cls.rows && best_r < 0; ++r)
+      for (int c = 0; c < cls.cols; ++c)
+        if (qualifies(r, c) && k-- == 0) {
+          best_r = r;
+          best_c = c;
+          break;
+        }
+  }
+  const double cx = centroids.at<double>(best, 0), cy = centroids.at<double>(best, 1);
   double best_d2 = std::numeric_limits<double>::infinity();
-  for (int r = 0; r < cls.rows; ++r) {
+  const bool drawn = best_r >= 0;
+  for (int r = 0; r < cls.rows && !drawn; ++r) {
     for (int c = 0; c < cls.cols; ++c) {
       if (labels.at<int>(r, c) != best || dist(r, c) < max_d - 1e-3f) continue;
       const double d2 = (c - cx) * (c - cx) + (r - cy) * (r - cy);
@@ -222,7 +249,7 @@ World LoadFloorPlanPng(const std::string& path, const FloorPlanOptions& options)
     world.mesh.AddBox({0.5 * w_m, 0.5 * h_m, options.wall_height_m + 0.5 * kSlabThickness_m},
                       {w_m, h_m, kSlabThickness_m}, 0.0);
   }
-  world.start = ChooseStart(path, cls, options.resolution_m);
+  world.start = ChooseStart(path, cls, options);
   return world;
 }
 

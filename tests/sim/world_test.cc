@@ -674,6 +674,39 @@ TEST(WorldTest, PngSmallBlobsBecomeFurniture) {
   EXPECT_EQ(furnished.mesh.triangles.size(), 5u * 12u);
 }
 
+// Room 5 x 3 m with walls 0.1 m thick and a 0.5 m furniture blob at x 3.0-3.5, y 1.5-2.0.
+// A seeded random start lands anywhere the robot fits, not only at the most open spot:
+// different seeds give different starts, each at least the clearance from every wall and
+// from the furniture, and the same seed gives the same start.
+TEST(WorldTest, ASeededRandomStartIsAnywhereTheRobotFitsAndTheSameForTheSameSeed) {
+  const std::string path = WriteRoomPng("random_start.png", true);
+  FloorPlanOptions options;
+  options.floor_and_ceiling = false;
+  options.furniture_blobs = true;
+  const Pose2 open = LoadFloorPlanPng(path, options).start;
+  options.start_clearance_m = 0.4;
+  std::vector<Pose2> starts;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    options.random_start_seed = seed;
+    const Pose2 p = LoadFloorPlanPng(path, options).start;
+    // Clear of the walls (inner faces at 0.1 and 4.9, 0.1 and 2.9) and of the blob.
+    EXPECT_GE(std::min({p.x_m - 0.1, 4.9 - p.x_m, p.y_m - 0.1, 2.9 - p.y_m}), 0.4 - 0.051);
+    const double dx = std::max({3.0 - p.x_m, 0.0, p.x_m - 3.5}),
+                 dy = std::max({1.5 - p.y_m, 0.0, p.y_m - 2.0});
+    EXPECT_GE(std::hypot(dx, dy), 0.4 - 0.051) << p.x_m << ", " << p.y_m;
+    starts.push_back(p);
+  }
+  double spread = 0.0;  // how far the random starts lie from the most open spot
+  for (const Pose2& p : starts) spread = std::max(spread, std::hypot(p.x_m - open.x_m, p.y_m - open.y_m));
+  EXPECT_GT(spread, 1.0);
+  options.random_start_seed = 5;
+  const Pose2 again = LoadFloorPlanPng(path, options).start;
+  EXPECT_EQ(again.x_m, starts[4].x_m);
+  EXPECT_EQ(again.y_m, starts[4].y_m);
+  options.start_clearance_m = 5.0;  // no spot that clear: an error naming the file
+  EXPECT_CONTAINS(ErrorOf([&] { LoadFloorPlanPng(path, options); }), path);
+}
+
 TEST(WorldTest, UnreadablePngIsAnErrorNamingTheFile) {
   const std::string path = TempPath("garbage.png");
   WriteBytes(path, "this is not an image");

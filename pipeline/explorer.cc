@@ -295,15 +295,31 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
 
   // 2D (section 2): jump edges inside explored rooms are not frontiers any more (the 3D
   // stage has covered the room); the edge must lie well inside, not on its doorway.
-  std::vector<JumpEdge> edges;
-  for (const JumpEdge& e : d.jump_edges) {
-    bool inside_done = false;
+  auto inside_done_room = [&](const JumpEdge& e) {
     for (std::size_t r = 0; r < s_.rooms.size(); ++r)
-      inside_done |= s_.progress[r].status == RoomProgress::Status::kDone &&
-                     InsideRingBy(s_.rooms[r].polygon, e.seg.mid(), options_.grid.robot_radius_m);
-    if (!inside_done) edges.push_back(e);
-  }
+      if (s_.progress[r].status == RoomProgress::Status::kDone &&
+          InsideRingBy(s_.rooms[r].polygon, e.seg.mid(), options_.grid.robot_radius_m))
+        return true;
+    return false;
+  };
+  std::vector<JumpEdge> edges;
+  for (const JumpEdge& e : d.jump_edges)
+    if (!inside_done_room(e)) edges.push_back(e);
   d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable());
+  if (d.nbv2d.best < 0 && options_.nbv2d.unbacked_edge_m > 0.0) {
+    // No frontier left among the jump edges: before the exploration may end, a wall line
+    // that no return backs over a door's width is a frontier too.
+    const std::size_t n_jump = edges.size();
+    for (const JumpEdge& e :
+         UnbackedRealEdges(s_.ep.BoundaryEdges(), s_.grid, options_.nbv2d.unbacked_edge_m))
+      if (!inside_done_room(e)) edges.push_back(e);
+    if (edges.size() > n_jump) {
+      d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable());
+      if (d.nbv2d.best >= 0)
+        d.note += std::to_string(edges.size() - n_jump) +
+                  " stretches of wall line no return backs taken as frontiers; ";
+    }
+  }
   const ExploreOptions& xo = options_.explore;
   if (after_scan && xo.stall_scans > 0 && s_.stall_scans >= xo.stall_scans &&
       d.explored_area_m2 - s_.stall_start_area_m2 < xo.stall_min_area_m2) {

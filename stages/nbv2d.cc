@@ -72,6 +72,10 @@ void Nbv2dOptions::Validate() const {
   RequireOption(fallback_radius_m >= 0.0 && fallback_radius_m <= 100.0, "nbv2d.fallback_radius_m",
                 "must be in [0, 100] m");
   RequireOption(search_max_m <= 100.0, "nbv2d.search_max_m", "must be at most 100 m");
+  RequireOption(peek_gain_m >= 0.0 && peek_gain_m <= 100.0, "nbv2d.peek_gain_m",
+                "must be in [0, 100] m");
+  RequireOption(unbacked_edge_m == 0.0 || (unbacked_edge_m >= 0.1 && unbacked_edge_m <= 100.0),
+                "nbv2d.unbacked_edge_m", "must be 0 (off) or in [0.1, 100] m");
   RequireOption(search_step_m >= 0.001, "nbv2d.search_step_m", "must be at least 0.001 m");
   RequireOption(search_max_m / search_step_m <= 10000.0, "nbv2d.search_step_m",
                 "with nbv2d.search_max_m gives more than 10000 search steps per candidate");
@@ -109,6 +113,7 @@ struct Nbv2d::Context {
   const std::vector<JumpEdge>& jump_edges;
   const OccupancyGrid& grid;
   const DistanceField& distances;
+  const std::vector<Vec2>& visited_xy;
   Places visited;
   Places failed;
   std::vector<char> open;
@@ -183,6 +188,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         c.path_exact = exact;
         c.status = Candidate::Status::kOk;
       }
+    if (c.status != Candidate::Status::kOk && options_.peek_gain_m > 0.0) Peek(ctx, e, spot, &c);
     if (c.status != Candidate::Status::kOk)
       c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
   }
@@ -206,6 +212,80 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   return c;
 }
 
+std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, EdgeKind>>& boundary,
+                                        const OccupancyGrid& grid, double min_length_m,
+                                        std::size_t max_samples, int* skipped) {
+  std::vector<JumpEdge> out;
+  if (skipped) *skipped = 0;
+  const double step = grid.resolution_m();
+  auto backed = [&](const Vec2& p) {
+    const CellIndex c = grid.ToCell(p);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (grid.Occupied({c.ix + dx, c.iy + dy})) return true;
+    return false;
+  };
+  std::size_t samples = 0;
+  for (const auto& [e, kind] : boundary) {
+    if (kind != EdgeKind::kReal || e.length() < min_length_m) continue;
+    const int n = static_cast<int>(std::ceil(e.length() / step));
+    if (samples + static_cast<std::size_t>(n) > max_samples) {
+      if (skipped) ++*skipped;
+      continue;
+    }
+    samples += static_cast<std::size_t>(n);
+    // Sample i stands for [i, i + 1) / n of the edge; a run [first, i) of unbacked ones.
+    int first = -1;
+    for (int i = 0; i <= n; ++i) {
+      const bool open = i < n && !backed(e.a + ((i + 0.5) / n) * (e.b - e.a));
+      if (open && first < 0) first = i;
+      if (open || first < 0) continue;
+      const Vec2 a = e.a + (static_cast<double>(first) / n) * (e.b - e.a);
+      const Vec2 b = e.a + (static_cast<double>(i) / n) * (e.b - e.a);
+      if ((b - a).norm() >= min_length_m) out.push_back({{a, b}});
+      first = -1;
+    }
+  }
+  return out;
+}
+
+void Nbv2d::Peek(const Context& ctx, const Segment2& e, const Vec2& spot, Candidate* c) const {
+  const OccupancyGrid& grid = ctx.grid;
+  double nearest_scan_m = std::numeric_limits<double>::infinity();
+  for (const Vec2& v : ctx.visited_xy) nearest_scan_m = std::min(nearest_scan_m, PointSegmentDistance(v, e));
+  const double within_m = nearest_scan_m - options_.peek_gain_m;
+  if (!(within_m > 0.0)) return;
+  // The traversable cells near enough to the edge, nearest first; the first reachable one
+  // that is not spent stands in (paths are asked for in that order only).
+  const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
+  const CellIndex s = grid.ToCell(spot);
+  std::vector<std::pair<double, CellIndex>> near;
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx) {
+      const CellIndex n{s.ix + dx, s.iy + dy};
+      if (!grid.Traversable(n)) continue;
+      const Vec2 p = grid.ToWorld(n);
+      if ((p - spot).norm() > options_.fallback_radius_m) continue;
+      const double to_edge = PointSegmentDistance(p, e);
+      if (to_edge < within_m) near.emplace_back(to_edge, n);
+    }
+  std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) {
+    return a.first < b.first || (a.first == b.first && (a.second.iy < b.second.iy ||
+                                                        (a.second.iy == b.second.iy && a.second.ix < b.second.ix)));
+  });
+  for (const auto& [to_edge, n] : near) {
+    const Vec2 p = grid.ToWorld(n);
+    if (ctx.visited.Near(p) || ctx.failed.Near(p)) continue;
+    const double path = ctx.distances.DistanceM(p);
+    if (!std::isfinite(path)) continue;
+    c->position_world = p;
+    c->path_m = path;
+    c->path_exact = true;
+    c->status = Candidate::Status::kOk;
+    return;
+  }
+}
+
 Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                        const DistanceField& distances, const std::vector<Vec2>& visited,
                        const std::vector<Vec2>& failed) const {
@@ -214,6 +294,7 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
   Context ctx{jump_edges,
               grid,
               distances,
+              visited,
               Places(visited, options_.visited_radius_m),
               Places(failed, options_.visited_radius_m),
               std::vector<char>(n),

@@ -28,6 +28,16 @@ struct Nbv2dOptions {
   // When no spot in front of the edge can be reached (a thin wedge of explored space seen
   // through a door), the reachable cell nearest to it within this radius stands in.
   double fallback_radius_m = 4.0;
+  // Failing that too (a wedge so thin that no spot in it sees its own edge, say a door
+  // seen at a slant through a thick wall), the reachable spot nearest to the edge within
+  // fallback_radius_m stands in, if it is nearer to the edge by at least this than every
+  // past scan: a scan from there looks through the opening closer and more head-on.
+  // Each such goal gains this much on the edge, so an edge draws few of them. 0 = off.
+  double peek_gain_m = 0.2;
+  // When no jump edge has a candidate, stretches of EP's real boundary at least this long
+  // that no return backs (UnbackedRealEdges: a door seen at a grazing angle, claimed by
+  // a wall line) are frontiers too, before the exploration may end. 0 = off.
+  double unbacked_edge_m = 0.6;
   double min_open_fraction = 0.3;
   // Path lengths are computed exactly up to this far (m of path); a candidate beyond
   // first scores with a lower bound of its path (so an upper bound of its score), and its
@@ -50,6 +60,8 @@ struct Nbv2dOptions {
     v("closed_probe_m", closed_probe_m);
     v("min_open_fraction", min_open_fraction);
     v("fallback_radius_m", fallback_radius_m);
+    v("peek_gain_m", peek_gain_m);
+    v("unbacked_edge_m", unbacked_edge_m);
     v("exact_path_m", exact_path_m);
   }
   void Validate() const;
@@ -89,12 +101,26 @@ class Nbv2d {
   struct Context;
   // The candidate of jump edge j; with exact_only, every path it relies on is exact.
   Candidate Place(const Context& ctx, int j, bool exact_only) const;
+  // The last stand-in for a blocked edge (Nbv2dOptions::peek_gain_m): sets *c when found.
+  void Peek(const Context& ctx, const Segment2& e, const Vec2& spot, Candidate* c) const;
   Nbv2dOptions options_;
   double sensor_max_range_m_;
 };
 
 // The fraction of samples just beyond `e` (on its unexplored side) that are unknown.
 double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m);
+
+// Stretches of EP's real boundary that no return backs: a wall line fitted across a door
+// seen at a grazing angle (the returns along the wall lie farther apart than the door is
+// wide, so the line claims the gap). Along each real edge of `boundary`, a sample per grid
+// cell is backed when an occupied cell lies within one cell of it; each run of unbacked
+// samples at least min_length_m long comes back as a jump edge (explored side on the
+// left, as the boundary runs). At most max_samples samples are looked at; past that the
+// rest of the boundary is skipped and *skipped (if given) counts its edges.
+std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, EdgeKind>>& boundary,
+                                        const OccupancyGrid& grid, double min_length_m,
+                                        std::size_t max_samples = 4000000,
+                                        int* skipped = nullptr);
 
 // The angle at `c` of the triangle (c, e.a, e.b), in [0, pi].
 double SubtendedAngleRad(const Vec2& c, const Segment2& e);

@@ -49,13 +49,6 @@ bool SegmentsIntersect(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec
   return false;
 }
 
-double PointSegmentDistance(const Vec2& p, const Segment2& s) {
-  const Vec2 d = s.b - s.a;
-  const double l2 = d.squaredNorm();
-  const double t = l2 > 0 ? std::clamp((p - s.a).dot(d) / l2, 0.0, 1.0) : 0.0;
-  return (s.a + t * d - p).norm();
-}
-
 Vec2 ToVec(const K::Point_2& p) { return {CGAL::to_double(p.x()), CGAL::to_double(p.y())}; }
 
 // Real edges of all measurement polygons so far, hashed by the cells they cross so that

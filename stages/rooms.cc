@@ -231,12 +231,7 @@ bool RoomDetector::Detect(const std::vector<Segment2>& A_in, const std::vector<R
     for (const Room& k : known)
       for (std::size_t v = 0; v < k.polygon.size(); ++v) {
         const Segment2 e{k.polygon[v], k.polygon[(v + 1) % k.polygon.size()]};
-        auto dist = [&](const Vec2& p) {
-          const Vec2 de = e.b - e.a;
-          const double l2 = de.squaredNorm();
-          const double t = l2 > 0 ? std::clamp((p - e.a).dot(de) / l2, 0.0, 1.0) : 0.0;
-          return (e.a + t * de - p).norm();
-        };
+        auto dist = [&](const Vec2& p) { return PointSegmentDistance(p, e); };
         if (dist(s.a) < 0.02 && dist(s.b) < 0.02 && dist(s.mid()) < 0.02) return true;
       }
     return false;

@@ -3,6 +3,8 @@
 // lengths are metres, angles radians unless a name says otherwise.
 #pragma once
 
+#include <algorithm>
+
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -46,6 +48,13 @@ struct Segment2 {
   double length() const { return (b - a).norm(); }
   Vec2 mid() const { return 0.5 * (a + b); }
 };
+// Distance from p to the nearest point of s (to s.a when s has no length).
+inline double PointSegmentDistance(const Vec2& p, const Segment2& s) {
+  const Vec2 d = s.b - s.a;
+  const double l2 = d.squaredNorm();
+  const double t = l2 > 0 ? std::clamp((p - s.a).dot(d) / l2, 0.0, 1.0) : 0.0;
+  return (s.a + t * d - p).norm();
+}
 
 // A simple polygon: vertices in order, no repeated closing vertex.
 using Ring2 = std::vector<Vec2>;

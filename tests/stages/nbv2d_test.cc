@@ -102,6 +102,107 @@ TEST(Nbv2dTest, BlockedSpotMovesToTheNearestFreeOne) {
   EXPECT_LT(r.candidates[0].position_world.x(), 8.0);
 }
 
+// A room [0, 6] x [2.8, 6] explored, its wall along y = 2.8 with a door at x 2.5-3.5. Seen
+// through the door at a slant, a thin wedge of the corridor below is explored too, but the
+// doorway between them is not, so no spot of the wedge can be reached and none of the
+// room sees the wedge's edge. The robot scanned at (4.5, 3.4), 1.8 m from the edge.
+struct SlantedDoor {
+  OccupancyGrid grid{GridOptions{}};
+  JumpEdge edge{{{2.9, 2.4}, {1.0, 0.5}}};
+  SlantedDoor() {
+    grid.MarkExplored({{{0, 2.8}, {6, 2.8}, {6, 6}, {0, 6}}, {{2.9, 2.4}, {1.0, 0.5}, {1.5, 0.5}}});
+    std::vector<Vec2> wall;
+    for (double x = 0.0; x <= 6.0; x += 0.02)
+      if (x < 2.5 || x > 3.5) wall.push_back({x, 2.8});
+    grid.MarkOccupied(wall);
+    grid.UpdateTraversable();
+  }
+};
+
+TEST(Nbv2dTest, AWedgeSeenAtASlantThroughADoorDrawsTheRobotToTheDoorway) {
+  const SlantedDoor w;
+  const Vec2 scan(4.5, 3.4);
+  const DistanceField df(w.grid, scan);
+  Nbv2dOptions off;
+  off.peek_gain_m = 0.0;
+  const Nbv2dResult without = Nbv2d(off, 30.0).Run({w.edge}, w.grid, df, {scan}, {});
+  ASSERT_EQ(without.candidates.size(), 1u);
+  EXPECT_NE(without.candidates[0].status, Candidate::Status::kOk) << "the wedge itself is out of reach";
+  const Nbv2dResult with = Nbv2d(Nbv2dOptions{}, 30.0).Run({w.edge}, w.grid, df, {scan}, {});
+  ASSERT_EQ(with.candidates[0].status, Candidate::Status::kOk);
+  EXPECT_EQ(with.best, 0);
+  const Vec2 p = with.candidates[0].position_world;
+  EXPECT_TRUE(w.grid.Traversable(w.grid.ToCell(p)));
+  EXPECT_TRUE(std::isfinite(df.DistanceM(p)));
+  // In the room, just inside the door, and much nearer to the edge than the scan was.
+  EXPECT_GT(p.y(), 2.8);
+  EXPECT_LT(PointSegmentDistance(p, w.edge.seg), 0.8);
+  EXPECT_GT(PointSegmentDistance(scan, w.edge.seg), 1.7);
+}
+
+TEST(Nbv2dTest, EachStandInForAnEdgeOutOfReachGainsOnItSoTheyEnd) {
+  const SlantedDoor w;
+  // Scan at every stand-in the edge draws (nothing new is seen in this test): each is
+  // nearer to the edge than every scan before by at least peek_gain_m, so they end.
+  const Nbv2dOptions options;
+  std::vector<Vec2> scans = {{4.5, 3.4}};
+  double nearest = PointSegmentDistance(scans[0], w.edge.seg);
+  int stand_ins = 0;
+  for (; stand_ins < 50; ++stand_ins) {
+    const DistanceField df(w.grid, scans.back());
+    const Nbv2dResult r = Nbv2d(options, 30.0).Run({w.edge}, w.grid, df, scans, {});
+    if (r.best < 0) break;
+    const Vec2 p = r.candidates[0].position_world;
+    const double d = PointSegmentDistance(p, w.edge.seg);
+    EXPECT_LE(d, nearest - options.peek_gain_m + 1e-9) << "stand-in " << stand_ins;
+    nearest = std::min(nearest, d);
+    scans.push_back(p);
+  }
+  EXPECT_GE(stand_ins, 1);
+  EXPECT_LE(stand_ins, static_cast<int>(1.8 / options.peek_gain_m));
+}
+
+// A wall line along y = 3 from x = 0 to 6 (explored below it), fitted across a door: returns
+// back it every 0.1 m except over x 2.0-2.9 (a 0.9 m door seen at a grazing angle) and
+// x 4.5-4.8 (a 0.3 m gap of missing returns, narrower than any door).
+TEST(Nbv2dTest, AWallLineThatNoReturnBacksOverADoorsWidthIsAFrontier) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {6, 0}, {6, 3}, {0, 3}}});
+  std::vector<Vec2> returns;
+  for (double x = 0.0; x <= 6.0 + 1e-9; x += 0.1)
+    if (!(x > 2.0 && x < 2.9) && !(x > 4.5 && x < 4.8)) returns.push_back({x, 3.0});
+  g.MarkOccupied(returns);
+  g.UpdateTraversable();
+  // EP's boundary runs counter-clockwise; the top edge, right to left, is the wall line.
+  const std::vector<std::pair<Segment2, EdgeKind>> boundary = {
+      {{{0, 0}, {6, 0}}, EdgeKind::kReal},
+      {{{6, 0}, {6, 3}}, EdgeKind::kJump},
+      {{{6, 3}, {0, 3}}, EdgeKind::kReal},
+      {{{0, 3}, {0, 0}}, EdgeKind::kReal}};
+  const std::vector<JumpEdge> open = UnbackedRealEdges(boundary, g, 0.6);
+  // The bottom and left edges are backed by nothing either (no returns there): they come
+  // back whole; of the wall line, only the door.
+  std::vector<JumpEdge> on_wall;
+  for (const JumpEdge& e : open)
+    if (std::abs(e.seg.a.y() - 3.0) < 1e-9 && std::abs(e.seg.b.y() - 3.0) < 1e-9) on_wall.push_back(e);
+  ASSERT_EQ(on_wall.size(), 1u);
+  const Segment2& door = on_wall[0].seg;
+  EXPECT_GT(door.a.x(), door.b.x()) << "directed as the boundary runs: explored side on the left";
+  EXPECT_NEAR(door.a.x(), 2.85, 0.1);
+  EXPECT_NEAR(door.b.x(), 2.05, 0.1);
+  EXPECT_EQ(open.size(), 3u) << "the wall line's door, the bottom and left edges";
+  // The door is a frontier with a candidate below it, facing it.
+  const DistanceField df(g, {3.0, 1.0});
+  const Nbv2dResult r = Nbv2d(Nbv2dOptions{}, 30.0).Run(on_wall, g, df, {{3.0, 1.0}}, {});
+  ASSERT_EQ(r.best, 0);
+  EXPECT_NEAR(r.candidates[0].position_world.x(), 2.45, 0.1);
+  EXPECT_LT(r.candidates[0].position_world.y(), 3.0);
+  // The sample budget: past it, edges are skipped and counted, not looked at.
+  int skipped = 0;
+  EXPECT_TRUE(UnbackedRealEdges(boundary, g, 0.6, 10, &skipped).empty());
+  EXPECT_EQ(skipped, 3);
+}
+
 // A corridor [0, 80] x [0, 3] explored, with jump edges every 4 m along its far wall
 // (y = 3, unknown beyond) and one at its end; walls between the rooms are left out.
 TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOneWins) {

@@ -52,11 +52,11 @@ std::uint64_t LoopKey(const Ring2& loop) {
   return sum;
 }
 
-// Is at least min_fraction of `loop` inside EP? Exactly, by EP's intersection; but a loop
-// turned down before is not asked again until EP has grown by what it lacked (its
+// Is at least min_fraction of `loop` inside EP? By EP's intersection where it matters; but
+// a loop turned down before is not asked again until EP has grown by what it lacked (its
 // explored part cannot grow faster), and the grid's explored cells (EP rasterised, to
-// within half a cell along both outlines) turn down a loop clearly short at a small part
-// of the intersection's cost.
+// within half a cell along both outlines) decide a loop clearly short, or clearly not
+// short (by a cell's width along the loop), at a small part of the intersection's cost.
 bool EnoughExploredInside(const Ring2& loop, double min_fraction, ExplorerState* s) {
   const double need_m2 = min_fraction * std::abs(SignedArea(loop));
   const double ep_m2 = s->ep.AreaM2();
@@ -74,9 +74,12 @@ bool EnoughExploredInside(const Ring2& loop, double min_fraction, ExplorerState*
   double perimeter_m = 0.0;
   for (std::size_t i = 0; i < loop.size(); ++i)
     perimeter_m += (loop[(i + 1) % loop.size()] - loop[i]).norm();
-  const double explored_at_most_m2 =
-      s->grid.ExploredAreaInsideM2(loop) + perimeter_m * s->grid.resolution_m();
-  if (explored_at_most_m2 < need_m2) return remember_short(explored_at_most_m2);
+  const double raster_m2 = s->grid.ExploredAreaInsideM2(loop);
+  const double margin_m2 = perimeter_m * s->grid.resolution_m();
+  if (raster_m2 + margin_m2 < need_m2) return remember_short(raster_m2 + margin_m2);
+  // Clearly enough on the raster too: CGAL's intersection (tens of ms on a ragged EP)
+  // is asked only where the two bounds straddle the need.
+  if (raster_m2 - margin_m2 >= need_m2) return true;
   const double explored_m2 = s->ep.IntersectionAreaM2(loop);
   return explored_m2 >= need_m2 || remember_short(explored_m2);
 }

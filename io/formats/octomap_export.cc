@@ -10,17 +10,39 @@
 
 namespace roomex::io {
 
+namespace {
+// ColorOcTree's own pruning compares occupancy only and gives the merged node its
+// children's average colour, which would blend a candidate into the free air around it.
+// This one collapses eight children only when both value and colour agree, so that every
+// voxel reads back as it was written. The file is an ordinary ColorOcTree's.
+class ColorKeepingTree : public octomap::ColorOcTree {
+ public:
+  using octomap::ColorOcTree::ColorOcTree;
+  bool isNodeCollapsible(const octomap::ColorOcTreeNode* node) const override {
+    if (!nodeChildExists(node, 0)) return false;
+    const octomap::ColorOcTreeNode* first = getNodeChild(node, 0);
+    if (nodeHasChildren(first)) return false;
+    for (unsigned int i = 1; i < 8; ++i) {
+      if (!nodeChildExists(node, i)) return false;
+      const octomap::ColorOcTreeNode* c = getNodeChild(node, i);
+      if (nodeHasChildren(c) || !(*c == *first)) return false;
+    }
+    return true;
+  }
+};
+}  // namespace
+
 void WriteColorTree(const std::string& path, const VoxelModel& model,
                     const std::vector<VoxelIndex>& candidates) {
   const Eigen::Vector3i& dims = model.dims();
-  octomap::ColorOcTree out(model.voxel_size_m());
+  ColorKeepingTree out(model.voxel_size_m());
   const float occupied = out.getClampingThresMaxLog();
   const float empty = out.getClampingThresMinLog();
   std::vector<std::uint8_t> is_candidate(
       static_cast<std::size_t>(dims.x()) * dims.y() * dims.z(), 0);
   for (const VoxelIndex& v : candidates)
     if (model.Inside(v)) is_candidate[model.Linear(v)] = 1;
-  for (int z = 0; z < dims.z(); ++z)
+  for (int z = 0; z < dims.z(); ++z) {
     for (int y = 0; y < dims.y(); ++y)
       for (int x = 0; x < dims.x(); ++x) {
         if (!model.InFootprint(x, y)) continue;
@@ -44,6 +66,12 @@ void WriteColorTree(const std::string& path, const VoxelModel& model,
             break;
         }
       }
+    // Every pair of layers completes the finest blocks of 2 x 2 x 2 voxels: those alike
+    // (free air, unseen space, in one colour) collapse now, so that the tree never holds
+    // every voxel of a building's footprint at once, only the layers not yet pruned.
+    if (z % 2 == 1) out.prune();
+  }
+  out.prune();
   WriteFileAtomicStream(path, [&out, &path](std::ostream& s) {
     if (!out.write(s)) throw std::runtime_error(path + ": cannot write the colour octree");
   });

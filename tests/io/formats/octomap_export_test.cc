@@ -73,6 +73,9 @@ TEST(OctomapExportTest, ColourTreeAndBinaryTreeReadBackWithTheSameStates) {
         }
       }
   EXPECT_EQ(mismatches, 0);
+  // Alike neighbours (air, unseen space) are held as larger leaves, not one per voxel.
+  const std::size_t voxels = static_cast<std::size_t>(m.dims().x()) * m.dims().y() * m.dims().z();
+  EXPECT_LE(color->getNumLeafNodes(), voxels * 6 / 10) << voxels << " voxels";
 }
 
 // The exports used to swap std::cout's buffer for null while OctoMap wrote (a data race

@@ -144,7 +144,8 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   };
   // The spot l in front of the midpoint, or the nearest traversable and reachable one
   // farther in or along the edge; failing those, the reachable cell nearest to the
-  // first spot that is not spent and sees the edge's midpoint.
+  // first spot that is not spent and sees the edge's midpoint; failing that too, the
+  // reachable spot nearest to the edge, if nearer than every past scan by peek_gain_m.
   static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
   bool any_traversable = false;
   for (double dist = options_.candidate_distance_m;
@@ -167,6 +168,16 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   }
   if (c.status != Candidate::Status::kOk) {
     const Vec2 spot = c.position_world;
+    // The doorway stand-in (peek_gain_m) takes, from the same window, the spots nearer to
+    // the edge than every past scan by the gain.
+    double peek_within_m = -1.0;
+    if (options_.peek_gain_m > 0.0) {
+      double nearest_scan_m = std::numeric_limits<double>::infinity();
+      for (const Vec2& v : ctx.visited_xy)
+        nearest_scan_m = std::min(nearest_scan_m, PointSegmentDistance(v, e));
+      peek_within_m = nearest_scan_m - options_.peek_gain_m;
+    }
+    std::vector<std::pair<double, Vec2>> peeks;
     const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
     const CellIndex s = grid.ToCell(spot);
     double best = std::numeric_limits<double>::infinity();
@@ -176,7 +187,12 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         if (!grid.Traversable(n)) continue;
         const Vec2 p = grid.ToWorld(n);
         const double dd = (p - spot).norm();
-        if (dd > options_.fallback_radius_m || dd >= best) continue;
+        if (dd > options_.fallback_radius_m) continue;
+        if (peek_within_m > 0.0) {
+          const double to_edge = PointSegmentDistance(p, e);
+          if (to_edge < peek_within_m) peeks.emplace_back(to_edge, p);
+        }
+        if (dd >= best) continue;
         if (ctx.visited.Near(p)) continue;
         if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
         bool exact = true;
@@ -188,7 +204,23 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         c.path_exact = exact;
         c.status = Candidate::Status::kOk;
       }
-    if (c.status != Candidate::Status::kOk && options_.peek_gain_m > 0.0) Peek(ctx, e, spot, &c);
+    if (c.status != Candidate::Status::kOk) {
+      // Nearest to the edge first (ties in scan order, which is deterministic); paths
+      // are asked for in that order only.
+      std::stable_sort(peeks.begin(), peeks.end(),
+                       [](const auto& a, const auto& b) { return a.first < b.first; });
+      for (const auto& [to_edge, p] : peeks) {
+        if (ctx.visited.Near(p) || ctx.failed.Near(p)) continue;
+        bool exact = true;
+        const double path = path_to(p, &exact);
+        if (!std::isfinite(path)) continue;
+        c.position_world = p;
+        c.path_m = path;
+        c.path_exact = exact;
+        c.status = Candidate::Status::kOk;
+        break;
+      }
+    }
     if (c.status != Candidate::Status::kOk)
       c.status = any_traversable ? Candidate::Status::kUnreachable : Candidate::Status::kBlocked;
   }
@@ -247,43 +279,6 @@ std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, Ed
     }
   }
   return out;
-}
-
-void Nbv2d::Peek(const Context& ctx, const Segment2& e, const Vec2& spot, Candidate* c) const {
-  const OccupancyGrid& grid = ctx.grid;
-  double nearest_scan_m = std::numeric_limits<double>::infinity();
-  for (const Vec2& v : ctx.visited_xy) nearest_scan_m = std::min(nearest_scan_m, PointSegmentDistance(v, e));
-  const double within_m = nearest_scan_m - options_.peek_gain_m;
-  if (!(within_m > 0.0)) return;
-  // The traversable cells near enough to the edge, nearest first; the first reachable one
-  // that is not spent stands in (paths are asked for in that order only).
-  const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
-  const CellIndex s = grid.ToCell(spot);
-  std::vector<std::pair<double, CellIndex>> near;
-  for (int dy = -r; dy <= r; ++dy)
-    for (int dx = -r; dx <= r; ++dx) {
-      const CellIndex n{s.ix + dx, s.iy + dy};
-      if (!grid.Traversable(n)) continue;
-      const Vec2 p = grid.ToWorld(n);
-      if ((p - spot).norm() > options_.fallback_radius_m) continue;
-      const double to_edge = PointSegmentDistance(p, e);
-      if (to_edge < within_m) near.emplace_back(to_edge, n);
-    }
-  std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) {
-    return a.first < b.first || (a.first == b.first && (a.second.iy < b.second.iy ||
-                                                        (a.second.iy == b.second.iy && a.second.ix < b.second.ix)));
-  });
-  for (const auto& [to_edge, n] : near) {
-    const Vec2 p = grid.ToWorld(n);
-    if (ctx.visited.Near(p) || ctx.failed.Near(p)) continue;
-    const double path = ctx.distances.DistanceM(p);
-    if (!std::isfinite(path)) continue;
-    c->position_world = p;
-    c->path_m = path;
-    c->path_exact = true;
-    c->status = Candidate::Status::kOk;
-    return;
-  }
 }
 
 Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,

@@ -101,8 +101,6 @@ class Nbv2d {
   struct Context;
   // The candidate of jump edge j; with exact_only, every path it relies on is exact.
   Candidate Place(const Context& ctx, int j, bool exact_only) const;
-  // The last stand-in for a blocked edge (Nbv2dOptions::peek_gain_m): sets *c when found.
-  void Peek(const Context& ctx, const Segment2& e, const Vec2& spot, Candidate* c) const;
   Nbv2dOptions options_;
   double sensor_max_range_m_;
 };

@@ -45,6 +45,7 @@ struct ScaleArgs {
   int global3d_max_rooms = 64;  // above: skipped, its time projected from the smaller runs
   int oracle_max_rooms = 64;    // coverage and the oracle up to this size
   int curve_max_rooms = 16;     // coverage against scans up to this size
+  bool keep_runs = false;       // else each run's folder goes once its figures are read
   bool quiet = false;
 };
 
@@ -236,6 +237,11 @@ int BenchScale(int argc, char** argv) {
            100000, &a.oracle_max_rooms)
       .Int("--curve-max-rooms", "N", "coverage against scans only up to N rooms (default 16)", 0,
            100000, &a.curve_max_rooms)
+      .Switch("--keep-runs",
+              "keep each run's folder (scans, exports, figures) in <FILE stem>_runs/; without "
+              "it a folder is removed once its numbers are read, as a 256-room run's folders "
+              "take gigabytes",
+              &a.keep_runs)
       .Switch("--quiet", "no progress lines", &a.quiet);
   if (!f.Parse(argc, argv, 3)) return 0;
   return f.Run([&] {
@@ -293,11 +299,13 @@ int BenchScale(int argc, char** argv) {
         if (!a.quiet)
           std::cout << "[" << k << "/" << total << "] " << b.name << " " << mode << "\n" << std::flush;
         std::string error;
+        std::error_code ec;
         if (!RunInChild(e, curve, a.quiet, &error)) {
           std::cout << "  " << b.name << " " << mode << ": failed: " << error << "\n";
           row.skipped_why = "failed: " + error;
           failed = true;
           rows.push_back(row);
+          if (!a.keep_runs) fs::remove_all(e.out_dir, ec);
           continue;
         }
         row.ran = true;
@@ -313,6 +321,7 @@ int BenchScale(int argc, char** argv) {
         }
         const fs::path cv = fs::path(e.out_dir) / "coverage_vs_scans.json";
         if (fs::exists(cv)) std::ifstream(cv) >> row.curve;
+        if (!a.keep_runs) fs::remove_all(e.out_dir, ec);
         if (row.report.contains("room_score")) row.room_score = row.report["room_score"];
         const Json& p = row.report;
         std::cout << "  " << std::left << std::setw(10) << b.name << " " << std::setw(8) << mode

@@ -27,11 +27,17 @@ function(roomex_library name)
 endfunction()
 
 # roomex_test(NAME SOURCES ... DEPS ...): one GoogleTest executable, registered with CTest.
+# Its files go to build/test_tmp (gtest's TempDir() reads TEST_TMPDIR), which
+# `scripts/setup.sh test` empties before the run and removes when every test passed: an
+# exploration test writes its scans, tiles and exports, a gigabyte over the suite.
+set(ROOMEX_TEST_TMPDIR "${PROJECT_BINARY_DIR}/test_tmp" CACHE INTERNAL "")
 function(roomex_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ROOMEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   roomex_target_settings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT "TEST_TMPDIR=${ROOMEX_TEST_TMPDIR}"
+                       FIXTURES_REQUIRED roomex_test_tmp)
 endfunction()

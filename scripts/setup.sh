@@ -40,6 +40,9 @@ cmake --build build -j 2
 case "$what" in
   build) ;;
   run) ./build/apps/roomex explore "$@" ;;
-  test) ctest --test-dir build --output-on-failure -j 2 ;;
+  # The tests' files (build/test_tmp) start empty, and stay only when a test failed.
+  test) rm -rf build/test_tmp
+        ctest --test-dir build --output-on-failure -j 2
+        rm -rf build/test_tmp ;;
   *) echo "usage: bash scripts/setup.sh [build|run|test]" >&2; exit 2 ;;
 esac

@@ -1,3 +1,7 @@
+# Every test writes under build/test_tmp (see roomex_test); this creates it first.
+add_test(NAME roomex_test_tmp COMMAND ${CMAKE_COMMAND} -E make_directory ${ROOMEX_TEST_TMPDIR})
+set_tests_properties(roomex_test_tmp PROPERTIES FIXTURES_SETUP roomex_test_tmp)
+
 # One test executable per folder of the source tree.
 roomex_test(roomex_stages_test
   SOURCES stages/synthetic.cc stages/slice_test.cc stages/vectorize_test.cc

@@ -14,7 +14,8 @@ namespace fs = std::filesystem;
 
 // The smallest scale benchmark: a generated floor of 2 rooms in rooms mode, in its own
 // process: the JSON names the run with its figures and its rooms scored against the
-// floor's true rooms, and the plots are written.
+// floor's true rooms, and the plots are written; without --keep-runs the run's folder
+// (scans, exports) is gone once its numbers are read.
 TEST(BenchScaleTest, ARunOfTheSmallestFloorGivesItsRowAndThePlots) {
   const fs::path out = fs::path(::testing::TempDir()) / "bench_scale_small" / "scale.json";
   fs::remove_all(out.parent_path());
@@ -40,6 +41,7 @@ TEST(BenchScaleTest, ARunOfTheSmallestFloorGivesItsRowAndThePlots) {
   EXPECT_GT(r["room_score"]["recall_room_mean"].get<double>(), 0.5);
   for (const char* f : {"decision_time.svg", "peak_memory.svg", "coverage_vs_scans.svg"})
     EXPECT_TRUE(fs::exists(out.parent_path() / "scale_figures" / f)) << f;
+  EXPECT_FALSE(fs::exists(out.parent_path() / "scale_runs" / "floor_2_rooms"));
 }
 
 }  // namespace

@@ -91,9 +91,10 @@ sensor: scanner360
 
 # dense: the accumulated, voxel-filtered point cloud of every scan, in tiles of tile_m
 # that wait on disk (the run folder's dense_tiles/) once no scan has added to them for
-# spill_after_scans scans; later additions to such a tile merge with it in batches of
-# spill_min_voxels.
-#   voxel_size_m, tile_m, spill_after_scans, spill_min_voxels
+# spill_after_scans scans (later additions to such a tile are appended in turn). All
+# tiles in memory stay under memory_max_mb (48): past it, those left alone longest go to
+# disk sooner.
+#   voxel_size_m, tile_m, spill_after_scans, memory_max_mb
 # dense:
 
 # explore: the executive.

@@ -19,8 +19,8 @@ void DenseOptions::Validate() const {
     throw std::invalid_argument("dense.tile_m: must be in [0.5, 1000] m");
   if (spill_after_scans < 1 || spill_after_scans > 100000)
     throw std::invalid_argument("dense.spill_after_scans: must be in [1, 100000]");
-  if (spill_min_voxels < 1 || spill_min_voxels > 100000000)
-    throw std::invalid_argument("dense.spill_min_voxels: must be in [1, 1e8]");
+  if (!(memory_max_mb >= 0.0 && memory_max_mb <= 1e6))
+    throw std::invalid_argument("dense.memory_max_mb: must be in [0, 1e6] MB");
 }
 
 DenseModel::DenseModel(const DenseOptions& options) : options_(options) {
@@ -131,29 +131,38 @@ DenseModel::Table DenseModel::Merged(const DenseTileKey& key, const Tile& t) con
   return Merged(t.spilled ? store_->Read(key) : std::vector<DenseVoxel>(), t.table);
 }
 
+bool DenseModel::SpillTile(const DenseTileKey& key, Tile* t) {
+  try {
+    store_->Append(key, t->table.Voxels());
+  } catch (const std::runtime_error&) {
+    return false;  // the store could not take it (a full disk): it stays in memory
+  }
+  // A voxel also in an earlier append is counted again (size() is an upper bound then).
+  if (t->spilled) ++appends_;
+  t->table = Table();
+  t->spilled = true;
+  ++spills_;
+  return true;
+}
+
 void DenseModel::Spill() {
   if (!store_) return;
   for (auto& [key, t] : tiles_) {
     if (t.table.size == 0 || scans_ - t.last_scan < options_.spill_after_scans) continue;
-    // What a spilled tile gathered since waits until it is worth a read and a rewrite.
-    if (t.spilled && t.table.size < static_cast<std::size_t>(options_.spill_min_voxels)) continue;
-    try {
-      if (t.spilled) {
-        const std::vector<DenseVoxel> on_disk = store_->Read(key);
-        const Table merged = Merged(on_disk, t.table);
-        store_->Write(key, merged.Voxels());
-        // The tile's voxels are counted once, as merged.
-        size_ = size_ - t.table.size + (merged.size - on_disk.size());
-        ++reloads_;
-      } else {
-        store_->Write(key, t.table.Voxels());
-      }
-    } catch (const std::runtime_error&) {
-      continue;  // the store could not take it (a full disk): it stays in memory
-    }
-    t.table = Table();
-    t.spilled = true;
-    ++spills_;
+    SpillTile(key, &t);
+  }
+  const double budget = options_.memory_max_mb * 1e6;
+  std::size_t bytes = MemoryBytes();
+  if (static_cast<double>(bytes) <= budget) return;
+  std::vector<std::pair<long, DenseTileKey>> by_age;  // left alone longest first
+  for (const auto& [key, t] : tiles_)
+    if (t.table.size > 0 && t.last_scan < scans_) by_age.emplace_back(t.last_scan, key);
+  std::sort(by_age.begin(), by_age.end());
+  for (const auto& [last_scan, key] : by_age) {
+    if (static_cast<double>(bytes) <= budget) break;
+    Tile& t = tiles_[key];
+    const std::size_t freed = t.table.slots.capacity() * sizeof(DenseVoxel);
+    if (SpillTile(key, &t)) bytes -= freed;
   }
 }
 

@@ -17,12 +17,17 @@ namespace roomex {
 struct DenseOptions {
   double voxel_size_m = 0.02;  // voxel-filter edge of the dense cloud
   // The model is kept in square tiles (columns) of tile_m; with a tile store attached, a
-  // tile no scan has added to in the last spill_after_scans scans is written to the store
-  // and freed (and read back if a later scan reaches it), so that memory follows the
-  // robot, not the building.
+  // tile no scan has added to in the last spill_after_scans scans is appended to the
+  // store and freed (a later scan that reaches it starts a new table, appended in turn;
+  // the store is read only when the model is), so that memory follows the robot, not
+  // the building.
   double tile_m = 4.0;
   int spill_after_scans = 8;
-  int spill_min_voxels = 4096;  // a spilled tile's later additions wait for this many
+  // All tiles in memory together stay under this: past it, the tiles left alone longest
+  // go to the store first, whatever their age; only the tiles the last scan added to
+  // stay. Without it, what the last spill_after_scans scans touched is held, and that
+  // grows with the length of corridor a scan sees down.
+  double memory_max_mb = 48.0;
 
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
@@ -31,7 +36,7 @@ struct DenseOptions {
     v("voxel_size_m", voxel_size_m);
     v("tile_m", tile_m);
     v("spill_after_scans", spill_after_scans);
-    v("spill_min_voxels", spill_min_voxels);
+    v("memory_max_mb", memory_max_mb);
   }
   void Validate() const;       // throws std::invalid_argument naming the field
 };
@@ -52,12 +57,13 @@ struct DenseTileKey {
 };
 
 // Where the dense model's tiles go while the robot is away (a run folder, for the
-// session; io/formats/dense_tiles.h). Each call throws std::runtime_error naming what
-// failed; a tile that cannot be written stays in memory.
+// session; io/formats/dense_tiles.h). A tile is what was appended to it, in order; a
+// voxel may come more than once (the model sums them). Each call throws
+// std::runtime_error naming what failed; a table that cannot be appended stays in memory.
 class DenseTileStore {
  public:
   virtual ~DenseTileStore() = default;
-  virtual void Write(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) = 0;
+  virtual void Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) = 0;
   virtual std::vector<DenseVoxel> Read(const DenseTileKey& tile) const = 0;
   virtual void Remove(const DenseTileKey& tile) = 0;
 };
@@ -69,9 +75,8 @@ class DenseModel {
   // memory.
   void SetTileStore(DenseTileStore* store) { store_ = store; }
   // Adds the finite points of `scan` (placed by T_world_sensor); returns how many. Then
-  // spills the tiles it left alone long enough (with a store). A scan that reaches a
-  // spilled tile adds to a small table of its own, merged with the tile on disk when it
-  // has grown to spill_min_voxels and been left alone (or when the model is read).
+  // spills the tiles it left alone long enough, and more if memory_max_mb asks (with a
+  // store). A spill appends: it never reads the store, so its cost is the table's bytes.
   int Add(const Scan& scan);
   // The filtered cloud in the world frame (one centroid per voxel), tile by tile in tile
   // order, each in hash order. Reads spilled tiles back: for small models; exports
@@ -84,9 +89,11 @@ class DenseModel {
   // Voxels so far: exact while nothing is spilled; with spilled tiles, new voxels not
   // yet merged are counted even if the tile on disk has them (an upper bound).
   std::size_t size() const { return size_; }
-  std::size_t MemoryBytes() const;             // of the tables in memory
-  int tiles_spilled() const { return spills_; }    // writes to the store so far
-  int tiles_reloaded() const { return reloads_; }  // merges with the store so far
+  // Of the tables in memory: after each Add with a store, under memory_max_mb unless the
+  // last scan's tiles alone pass it or the store refuses.
+  std::size_t MemoryBytes() const;
+  int tiles_spilled() const { return spills_; }    // appends to the store so far
+  int tiles_appended() const { return appends_; }  // of them, to a tile already there
   std::size_t points_saturated() const { return saturated_; }  // returns past a voxel's count limit
   const DenseOptions& options() const { return options_; }
 
@@ -100,11 +107,12 @@ class DenseModel {
     std::vector<DenseVoxel> Voxels() const;  // the filled slots
   };
   struct Tile {
-    Table table;             // the whole tile, or (spilled) what came after the spill
-    bool spilled = false;    // the store holds the tile as it was when spilled
+    Table table;             // the whole tile, or (spilled) what came after the spills
+    bool spilled = false;    // the store holds the tile's earlier tables
     long last_scan = 0;      // the last scan that added to it
   };
   void Spill();
+  bool SpillTile(const DenseTileKey& key, Tile* t);  // false: the store refused
   static Table Merged(const std::vector<DenseVoxel>& on_disk, const Table& later);
   Table Merged(const DenseTileKey& key, const Tile& t) const;  // the tile whole
   void Centroids(const std::vector<DenseVoxel>& voxels, Cloud* out) const;
@@ -114,7 +122,7 @@ class DenseModel {
   std::size_t size_ = 0;
   std::size_t saturated_ = 0;
   long scans_ = 0;
-  int spills_ = 0, reloads_ = 0;
+  int spills_ = 0, appends_ = 0;
 };
 
 }  // namespace roomex

@@ -1,5 +1,9 @@
 #include "io/formats/dense_tiles.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -7,7 +11,6 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "io/formats/atomic_file.h"
 
 namespace roomex::io {
 namespace fs = std::filesystem;
@@ -31,32 +34,67 @@ std::string DenseTileFiles::PathOf(const DenseTileKey& t) const {
       .string();
 }
 
-void DenseTileFiles::Write(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
+void DenseTileFiles::Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
+  const std::string path = PathOf(tile);
   std::string bytes(kMagic, sizeof(kMagic));
   const std::uint32_t version = kVersion;
   const std::uint64_t n = voxels.size();
   bytes.append(reinterpret_cast<const char*>(&version), sizeof(version));
   bytes.append(reinterpret_cast<const char*>(&n), sizeof(n));
   bytes.append(reinterpret_cast<const char*>(voxels.data()), voxels.size() * sizeof(DenseVoxel));
-  WriteFileAtomic(PathOf(tile), bytes);
+  // Scratch: the folder is emptied when a session opens, so no fsync.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(path + ": cannot open the dense model's tile: " + std::strerror(errno));
+  const off_t before = ::lseek(fd, 0, SEEK_END);
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      const int err = w < 0 ? errno : EIO;
+      if (before >= 0 && ::ftruncate(fd, before) != 0) {
+        // The cut failed too: the file's last chunk is torn, and Read will say so.
+      }
+      ::close(fd);
+      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::close(fd) != 0) throw std::runtime_error(path + ": write failed: " + std::strerror(errno));
 }
 
 std::vector<DenseVoxel> DenseTileFiles::Read(const DenseTileKey& tile) const {
   const std::string path = PathOf(tile);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open the dense model's tile");
-  char magic[4];
-  std::uint32_t version = 0;
-  std::uint64_t n = 0;
-  in.read(magic, sizeof(magic));
-  in.read(reinterpret_cast<char*>(&version), sizeof(version));
-  in.read(reinterpret_cast<char*>(&n), sizeof(n));
-  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0 || version != kVersion)
-    throw std::runtime_error(path + ": not a dense model tile of this version");
-  if (n > kMaxVoxels) throw std::runtime_error(path + ": declares " + std::to_string(n) + " voxels");
-  std::vector<DenseVoxel> voxels(n);
-  in.read(reinterpret_cast<char*>(voxels.data()), static_cast<std::streamsize>(n * sizeof(DenseVoxel)));
-  if (!in) throw std::runtime_error(path + ": truncated (" + std::to_string(n) + " voxels declared)");
+  std::error_code ec;
+  const std::uintmax_t file_bytes = fs::file_size(path, ec);
+  std::vector<DenseVoxel> voxels;
+  for (int chunk = 0; in.peek() != std::char_traits<char>::eof(); ++chunk) {
+    char magic[4];
+    std::uint32_t version = 0;
+    std::uint64_t n = 0;
+    in.read(magic, sizeof(magic));
+    in.read(reinterpret_cast<char*>(&version), sizeof(version));
+    in.read(reinterpret_cast<char*>(&n), sizeof(n));
+    if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0 || version != kVersion)
+      throw std::runtime_error(path + ": chunk " + std::to_string(chunk) +
+                               " is not a dense model tile of this version");
+    const std::uintmax_t left = ec ? 0 : file_bytes - static_cast<std::uintmax_t>(in.tellg());
+    if (n > kMaxVoxels || voxels.size() + n > kMaxVoxels)
+      throw std::runtime_error(path + ": chunk " + std::to_string(chunk) + " declares " +
+                               std::to_string(n) + " voxels");
+    if (n * sizeof(DenseVoxel) > left)  // refused before anything is allocated
+      throw std::runtime_error(path + ": truncated (chunk " + std::to_string(chunk) + " declares " +
+                               std::to_string(n) + " voxels, " + std::to_string(left) +
+                               " bytes are left)");
+    const std::size_t at = voxels.size();
+    voxels.resize(at + n);
+    in.read(reinterpret_cast<char*>(voxels.data() + at), static_cast<std::streamsize>(n * sizeof(DenseVoxel)));
+    if (!in)
+      throw std::runtime_error(path + ": truncated (chunk " + std::to_string(chunk) + ", " +
+                               std::to_string(n) + " voxels declared)");
+  }
   return voxels;
 }
 

@@ -1,7 +1,8 @@
 // The dense model's tiles on disk while the robot is away from them (stages/dense.h):
-// one file per tile, <dir>/tile_<x>_<y>.bin, written atomically. The format is this
-// program's own scratch space (the exports are model/dense.ply and .pcd): "RXDT", a
-// version, the voxel count, then the voxels as they are in memory.
+// one file per tile, <dir>/tile_<x>_<y>.bin. The format is this program's own scratch
+// space (the exports are model/dense.ply and .pcd): a sequence of chunks, one per
+// Append, each "RXDT", a version, the voxel count, then the voxels as they are in
+// memory. A voxel may appear in several chunks; the reader (DenseModel) sums them.
 #pragma once
 
 #include <string>
@@ -15,7 +16,11 @@ class DenseTileFiles : public DenseTileStore {
  public:
   // Empties (or creates) `dir`: tiles of an earlier session are not this one's.
   explicit DenseTileFiles(std::string dir);
-  void Write(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) override;
+  // Appends one chunk, without reading the file. A failed write (a full disk) cuts the
+  // file back to what it held and throws naming it: no chunk is ever half there.
+  void Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) override;
+  // Every chunk's voxels in order; throws naming the file if it is missing, damaged or
+  // declares more voxels than a tile can hold.
   std::vector<DenseVoxel> Read(const DenseTileKey& tile) const override;
   void Remove(const DenseTileKey& tile) override;
   const std::string& dir() const { return dir_; }

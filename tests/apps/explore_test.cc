@@ -342,9 +342,10 @@ TEST(ExploreTest, TheDenseModelAssembledFromDiskEqualsTheOneHeldInMemory) {
   g.seed = 3;
   const std::string world = (fs::path(::testing::TempDir()) / "generated_4.yaml").string();
   std::ofstream(world) << sim::GenerateOfficeFloor(g).yaml;
-  auto run = [&](const std::string& name, int spill_after_scans) {
+  auto run = [&](const std::string& name, int spill_after_scans, double memory_max_mb) {
     const fs::path cfg = fs::path(::testing::TempDir()) / (name + ".yaml");
-    std::ofstream(cfg) << "dense:\n  spill_after_scans: " << spill_after_scans << "\n";
+    std::ofstream(cfg) << "dense:\n  spill_after_scans: " << spill_after_scans
+                       << "\n  memory_max_mb: " << memory_max_mb << "\n";
     ExploreArgs a = Args("two_rooms.yaml", name);
     a.world_path = world;
     a.config_path = cfg.string();
@@ -355,8 +356,8 @@ TEST(ExploreTest, TheDenseModelAssembledFromDiskEqualsTheOneHeldInMemory) {
     EXPECT_EQ(o.report.status, "done") << name;
     return o;
   };
-  const ExploreOutcome memory = run("dense_in_memory", 100000);
-  const ExploreOutcome disk = run("dense_on_disk", 1);
+  const ExploreOutcome memory = run("dense_in_memory", 100000, 1e6);
+  const ExploreOutcome disk = run("dense_on_disk", 1, 48);
   EXPECT_EQ(memory.report.dense_tiles_spilled, 0);
   EXPECT_GT(disk.report.dense_tiles_spilled, 5);
   EXPECT_LT(disk.report.memory_peak_bytes.at("dense_model"),

@@ -72,7 +72,9 @@ TEST(DenseModelTest, FilterEdgeIsValidated) {
 // A store in memory (the session's writes files: io/formats/dense_tiles.h).
 class MapStore : public DenseTileStore {
  public:
-  void Write(const DenseTileKey& t, const std::vector<DenseVoxel>& v) override { tiles[t] = v; }
+  void Append(const DenseTileKey& t, const std::vector<DenseVoxel>& v) override {
+    tiles[t].insert(tiles[t].end(), v.begin(), v.end());
+  }
   std::vector<DenseVoxel> Read(const DenseTileKey& t) const override { return tiles.at(t); }
   void Remove(const DenseTileKey& t) override { tiles.erase(t); }
   std::map<DenseTileKey, std::vector<DenseVoxel>> tiles;
@@ -93,7 +95,6 @@ TEST(DenseModelTest, SpilledTilesGiveExactlyThePointsOfAModelKeptInMemory) {
   DenseOptions o;
   o.tile_m = 4.0;
   o.spill_after_scans = 2;
-  o.spill_min_voxels = 50;
   DenseModel kept(o), spilled(o);
   MapStore store;
   spilled.SetTileStore(&store);
@@ -111,7 +112,7 @@ TEST(DenseModelTest, SpilledTilesGiveExactlyThePointsOfAModelKeptInMemory) {
     spilled.Add(scan);
   }
   EXPECT_GT(spilled.tiles_spilled(), 10);
-  EXPECT_GT(spilled.tiles_reloaded(), 0);  // later returns merged into tiles on disk
+  EXPECT_GT(spilled.tiles_appended(), 0);  // later returns appended to tiles on disk
   EXPECT_LT(spilled.MemoryBytes(), kept.MemoryBytes() / 3);
   const Cloud::Ptr a = kept.ToCloud(), b = spilled.ToCloud();
   EXPECT_EQ(spilled.CountPoints(), kept.size());
@@ -120,6 +121,45 @@ TEST(DenseModelTest, SpilledTilesGiveExactlyThePointsOfAModelKeptInMemory) {
   std::size_t streamed = 0;
   spilled.ForEachTile([&](const Cloud& tile) { streamed += tile.size(); });
   EXPECT_EQ(streamed, kept.size());
+}
+
+// The 60 m corridor again, with tiles never old enough to spill by age: unbounded, the
+// model holds every tile; under memory_max_mb the tiles left alone longest go to the
+// store first (returns far down the corridor then start tables that are appended), the
+// model never holds much more than its budget and the tiles of the last scan, and its
+// points are exactly those of the model kept in memory.
+TEST(DenseModelTest, TilesInMemoryStayUnderTheirBudgetWhateverTheirAge) {
+  DenseOptions o;
+  o.tile_m = 4.0;
+  o.spill_after_scans = 1000;
+  DenseOptions unbounded = o;
+  unbounded.memory_max_mb = 1e6;
+  o.memory_max_mb = 1.0;
+  DenseModel kept(o), bounded(o);
+  DenseModel grows(unbounded);
+  MapStore bounded_store, grows_store;
+  bounded.SetTileStore(&bounded_store);
+  grows.SetTileStore(&grows_store);
+  std::size_t bounded_max = 0;
+  for (int s = 0; s < 60; ++s) {
+    std::vector<Eigen::Vector3f> pts;
+    for (int i = -150; i <= 150; ++i)
+      for (int z = 0; z < 25; ++z)
+        for (const float wall_y : {-1.0f, 1.0f}) pts.emplace_back(0.01f * i, wall_y, 0.05f * z - 0.9f);
+    for (int far = 0; far < 40; ++far)
+      pts.emplace_back(-0.5f * s + 0.01f * far, -0.1f, 0.013f * far - 0.5f);
+    const Scan scan = ScanOf(pts, Eigen::Vector3d(1.0 * s, 1.0, 1.0));
+    kept.Add(scan);
+    bounded.Add(scan);
+    grows.Add(scan);
+    bounded_max = std::max(bounded_max, bounded.MemoryBytes());
+  }
+  EXPECT_EQ(grows.tiles_spilled(), 0);
+  EXPECT_GT(grows.MemoryBytes(), 5000000u);    // 15 tiles of ~10,000 voxels
+  EXPECT_LT(bounded_max, 1000000u + 1300000u);  // the budget, plus the last scan's 3 tiles
+  EXPECT_GT(bounded.tiles_spilled(), 10);
+  EXPECT_GT(bounded.tiles_appended(), 0);
+  EXPECT_EQ(Sorted(*kept.ToCloud()), Sorted(*bounded.ToCloud()));
 }
 
 // Far from the origin a float sum of many returns loses the centroid; the integer

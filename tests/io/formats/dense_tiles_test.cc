@@ -15,7 +15,7 @@ std::string Dir(const std::string& name) { return (fs::path(::testing::TempDir()
 TEST(DenseTileFilesTest, ATileComesBackAsItWasWritten) {
   DenseTileFiles files(Dir("tiles_round_trip"));
   const std::vector<DenseVoxel> voxels = {{1, {1, 2, 3}, 4}, {99, {4095, 0, 7}, 1}};
-  files.Write({-3, 5}, voxels);
+  files.Append({-3, 5}, voxels);
   const std::vector<DenseVoxel> back = files.Read({-3, 5});
   ASSERT_EQ(back.size(), 2u);
   EXPECT_EQ(back[1].key, 99u);
@@ -25,9 +25,31 @@ TEST(DenseTileFilesTest, ATileComesBackAsItWasWritten) {
   EXPECT_THROW(files.Read({-3, 5}), std::runtime_error);
 }
 
+// Each append is a chunk of its own; the tile reads back as all of them in order (the
+// same voxel twice is the model's to sum), and a second chunk torn short is named.
+TEST(DenseTileFilesTest, AppendsComeBackInOrderAndATornLastChunkIsNamed) {
+  DenseTileFiles files(Dir("tiles_appends"));
+  files.Append({2, -1}, {{7, {1, 1, 1}, 1}, {8, {2, 2, 2}, 2}});
+  files.Append({2, -1}, {{7, {3, 3, 3}, 3}});
+  const std::vector<DenseVoxel> back = files.Read({2, -1});
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[2].key, 7u);
+  EXPECT_EQ(back[2].count, 3u);
+  EXPECT_EQ(back[1].sum[1], 2u);
+  const fs::path path = fs::path(files.dir()) / "tile_2_-1.bin";
+  fs::resize_file(path, fs::file_size(path) - 4);
+  try {
+    files.Read({2, -1});
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("chunk 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DenseTileFilesTest, ADamagedTileIsAnErrorNamingItsFile) {
   DenseTileFiles files(Dir("tiles_damaged"));
-  files.Write({0, 0}, std::vector<DenseVoxel>(10, DenseVoxel{5, {0, 0, 0}, 1}));
+  files.Append({0, 0}, std::vector<DenseVoxel>(10, DenseVoxel{5, {0, 0, 0}, 1}));
   const fs::path path = fs::path(files.dir()) / "tile_0_0.bin";
   fs::resize_file(path, fs::file_size(path) - 8);  // truncated
   try {
@@ -51,7 +73,7 @@ TEST(DenseTileFilesTest, ANewSessionStartsWithoutTheOldTiles) {
   const std::string dir = Dir("tiles_fresh");
   {
     DenseTileFiles first(dir);
-    first.Write({1, 1}, {{1, {0, 0, 0}, 1}});
+    first.Append({1, 1}, {{1, {0, 0, 0}, 1}});
   }
   DenseTileFiles second(dir);
   EXPECT_THROW(second.Read({1, 1}), std::runtime_error);

@@ -346,4 +346,9 @@ std::size_t VoxelModel::MemoryBytes() const {
 
 const octomap::OcTree& VoxelModel::octree() const { return impl_->tree; }
 
+void VoxelModel::OctreeToMaxLikelihoodPruned() {
+  impl_->tree.toMaxLikelihood();
+  impl_->tree.prune();
+}
+
 }  // namespace roomex

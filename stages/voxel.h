@@ -120,6 +120,10 @@ class VoxelModel {
   // The occupancy octree behind the model (OctoMap's OcTree, log-odds per voxel), for
   // exporters (io/formats/octomap_export.h); the type is only forward-declared here.
   const octomap::OcTree& octree() const;
+  // The same octree at OctoMap's maximum likelihood (each voxel at its clamping bound)
+  // and pruned, in place, for an export that must not copy a building's tree. Only the
+  // octree changes: the dense snapshot (State, and all planning) stays as it was.
+  void OctreeToMaxLikelihoodPruned();
 
  private:
   struct Impl;

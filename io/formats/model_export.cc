@@ -55,7 +55,7 @@ BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOpti
   info.counts = model.CountInFootprint();
   info.bytes = model.MemoryBytes();
   WriteColorTree(ot_path, model);
-  WriteBinaryTree(bt_path, model);
+  WriteBinaryTreeInPlace(bt_path, &model);  // the model is not used after this
   return info;
 }
 

@@ -77,15 +77,12 @@ void WriteColorTree(const std::string& path, const VoxelModel& model,
   });
 }
 
-void WriteBinaryTree(const std::string& path, const VoxelModel& model) {
-  // A copy at maximum likelihood, pruned, as OcTree::writeBinary makes it (that call
-  // would change the model's own tree).
-  octomap::OcTree tree(model.octree());
-  tree.toMaxLikelihood();
-  tree.prune();
-  // The .bt header as OcTree::writeBinaryConst writes it, then the data: the library's
-  // writeBinaryConst also prints " done." on stderr (Debian builds it with debug output),
-  // which would land between a command's progress lines.
+namespace {
+// The .bt header as OcTree::writeBinaryConst writes it, then the data: the library's
+// writeBinaryConst also prints " done." on stderr (Debian builds it with debug output),
+// which would land between a command's progress lines. `tree` must be at maximum
+// likelihood and pruned, as OcTree::writeBinary makes it.
+void WriteMaxLikelihoodTree(const std::string& path, const octomap::OcTree& tree) {
   WriteFileAtomicStream(path, [&tree, &path](std::ostream& s) {
     s << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the "
          "first line as it is!)\n#\n"
@@ -96,6 +93,20 @@ void WriteBinaryTree(const std::string& path, const VoxelModel& model) {
     tree.writeBinaryData(s);
     if (!s.good()) throw std::runtime_error(path + ": cannot write the octree");
   });
+}
+}  // namespace
+
+void WriteBinaryTree(const std::string& path, const VoxelModel& model) {
+  // A copy (OcTree::writeBinary would change the model's own tree).
+  octomap::OcTree tree(model.octree());
+  tree.toMaxLikelihood();
+  tree.prune();
+  WriteMaxLikelihoodTree(path, tree);
+}
+
+void WriteBinaryTreeInPlace(const std::string& path, VoxelModel* model) {
+  model->OctreeToMaxLikelihoodPruned();
+  WriteMaxLikelihoodTree(path, model->octree());
 }
 
 }  // namespace roomex::io

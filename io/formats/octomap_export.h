@@ -15,5 +15,9 @@ namespace roomex::io {
 void WriteColorTree(const std::string& path, const VoxelModel& model,
                     const std::vector<VoxelIndex>& candidates = {});
 void WriteBinaryTree(const std::string& path, const VoxelModel& model);
+// The same from the model's own octree, made maximum likelihood and pruned in place
+// (VoxelModel::OctreeToMaxLikelihoodPruned) instead of in a copy: for the building's
+// model, whose tree is the export's largest allocation.
+void WriteBinaryTreeInPlace(const std::string& path, VoxelModel* model);
 
 }  // namespace roomex::io

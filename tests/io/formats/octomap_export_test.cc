@@ -9,6 +9,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -81,6 +83,31 @@ TEST(OctomapExportTest, ColourTreeAndBinaryTreeReadBackWithTheSameStates) {
 // The exports used to swap std::cout's buffer for null while OctoMap wrote (a data race
 // with serve's network threads, and a dead stream after an exception). They must leave
 // the console alone: same buffer, nothing printed, the stream still good.
+// The building's .bt is written from the model's own tree, made maximum likelihood in
+// place: the file is byte for byte the one the copying writer gives, and the model's
+// states (its dense snapshot) are unchanged, so the colour tree written after is too.
+TEST(OctomapExportTest, TheInPlaceBinaryTreeIsTheCopyingOnesFileAndLeavesTheStates) {
+  const VoxelModel reference = ScannedBoxRoom();
+  VoxelModel m = ScannedBoxRoom();
+  const std::string copied = ::testing::TempDir() + "/copied.bt";
+  const std::string in_place = ::testing::TempDir() + "/in_place.bt";
+  WriteBinaryTree(copied, reference);
+  const std::size_t nodes_before = m.octree().size();
+  WriteBinaryTreeInPlace(in_place, &m);
+  EXPECT_LT(m.octree().size(), nodes_before);  // pruned in place
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  ASSERT_GT(bytes(copied).size(), 100u);
+  EXPECT_EQ(bytes(copied), bytes(in_place));
+  int changed = 0;
+  for (int z = 0; z < m.dims().z(); ++z)
+    for (int y = 0; y < m.dims().y(); ++y)
+      for (int x = 0; x < m.dims().x(); ++x) changed += m.State(x, y, z) != reference.State(x, y, z);
+  EXPECT_EQ(changed, 0);
+}
+
 TEST(OctomapExportTest, WritesNothingToTheConsoleAndLeavesCoutUntouched) {
   const VoxelModel m = ScannedBoxRoom();
   std::ostringstream captured;

@@ -239,8 +239,8 @@ int BenchScale(int argc, char** argv) {
            100000, &a.curve_max_rooms)
       .Switch("--keep-runs",
               "keep each run's folder (scans, exports, figures) in <FILE stem>_runs/; without "
-              "it a folder is removed once its numbers are read, as a 256-room run's folders "
-              "take gigabytes",
+              "it a folder is removed once its numbers are read (a failed run's stays), as a "
+              "256-room run's folders take gigabytes",
               &a.keep_runs)
       .Switch("--quiet", "no progress lines", &a.quiet);
   if (!f.Parse(argc, argv, 3)) return 0;
@@ -304,8 +304,7 @@ int BenchScale(int argc, char** argv) {
           std::cout << "  " << b.name << " " << mode << ": failed: " << error << "\n";
           row.skipped_why = "failed: " + error;
           failed = true;
-          rows.push_back(row);
-          if (!a.keep_runs) fs::remove_all(e.out_dir, ec);
+          rows.push_back(row);  // its folder stays: the failure's evidence
           continue;
         }
         row.ran = true;

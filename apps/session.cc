@@ -303,6 +303,7 @@ void Session::Finish(const std::string& status, double path_length_m) {
   report_.memory_peak_bytes = e.peak_memory_bytes();
   report_.dense_tiles_spilled = e.dense().tiles_spilled();
   report_.dense_tiles_appended = e.dense().tiles_appended();
+  report_.dense_tiles_compacted = e.dense().tiles_compacted();
   report_.dense_points_saturated = e.dense().points_saturated();
   report_.peak_rss_exploration_mb = PeakRssMb();
   if (session_.export_models && e.dense().size() > 0) {

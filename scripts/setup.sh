@@ -40,9 +40,16 @@ cmake --build build -j 2
 case "$what" in
   build) ;;
   run) ./build/apps/roomex explore "$@" ;;
-  # The tests' files (build/test_tmp) start empty, and stay only when a test failed.
-  test) rm -rf build/test_tmp
+  # The tests' files (build/test_tmp) start empty, and stay only when a test failed. A
+  # test that mounts a small tmpfs there (a full disk, as root) and dies before it
+  # unmounts must not make the folder impossible to remove.
+  test) clear_test_tmp() {
+          awk -v d="$PWD/build/test_tmp/" 'index($2, d) == 1 {print $2}' /proc/mounts 2>/dev/null |
+            xargs -r umount 2>/dev/null || true
+          rm -rf build/test_tmp
+        }
+        clear_test_tmp
         ctest --test-dir build --output-on-failure -j 2
-        rm -rf build/test_tmp ;;
+        clear_test_tmp ;;
   *) echo "usage: bash scripts/setup.sh [build|run|test]" >&2; exit 2 ;;
 esac

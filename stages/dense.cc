@@ -54,7 +54,15 @@ void DenseModel::Table::Merge(const DenseVoxel& v) {
     ++size;
     return;
   }
-  if (c.count + v.count > kMaxCount) return;  // saturated: the sums must fit 32 bits
+  if (c.count + v.count > kMaxCount) {
+    // Saturated (the sums must fit 32 bits): as many of v's returns as fit, at v's mean
+    // offset (kept in memory, the first of them would have been added one by one).
+    const std::uint32_t take = kMaxCount - c.count;
+    for (int k = 0; k < 3; ++k)
+      c.sum[k] += static_cast<std::uint32_t>(static_cast<std::uint64_t>(v.sum[k]) * take / v.count);
+    c.count = kMaxCount;
+    return;
+  }
   for (int k = 0; k < 3; ++k) c.sum[k] += v.sum[k];
   c.count += v.count;
 }
@@ -137,11 +145,25 @@ bool DenseModel::SpillTile(const DenseTileKey& key, Tile* t) {
   } catch (const std::runtime_error&) {
     return false;  // the store could not take it (a full disk): it stays in memory
   }
-  // A voxel also in an earlier append is counted again (size() is an upper bound then).
   if (t->spilled) ++appends_;
+  else t->voxels_on_disk = t->table.size;  // one chunk: no voxel twice
+  t->records_on_disk += t->table.size;
   t->table = Table();
   t->spilled = true;
   ++spills_;
+  // Each return visit appends a chunk: once the records pass twice the voxels, the tile
+  // is merged and rewritten (amortised: it has doubled since the last time).
+  if (t->records_on_disk > std::max<std::size_t>(4096, 2 * t->voxels_on_disk)) {
+    try {
+      const Table merged = Merged(store_->Read(key), Table());
+      store_->Replace(key, merged.Voxels());
+      size_ -= t->records_on_disk - merged.size;  // each voxel counted once again
+      t->records_on_disk = t->voxels_on_disk = merged.size;
+      ++compactions_;
+    } catch (const std::runtime_error&) {
+      // Not compacted (a full disk): the appended chunks still hold every voxel.
+    }
+  }
   return true;
 }
 
@@ -154,12 +176,13 @@ void DenseModel::Spill() {
   const double budget = options_.memory_max_mb * 1e6;
   std::size_t bytes = MemoryBytes();
   if (static_cast<double>(bytes) <= budget) return;
+  const double target = 0.8 * budget;  // some room, so that it is not every scan
   std::vector<std::pair<long, DenseTileKey>> by_age;  // left alone longest first
   for (const auto& [key, t] : tiles_)
     if (t.table.size > 0 && t.last_scan < scans_) by_age.emplace_back(t.last_scan, key);
   std::sort(by_age.begin(), by_age.end());
   for (const auto& [last_scan, key] : by_age) {
-    if (static_cast<double>(bytes) <= budget) break;
+    if (static_cast<double>(bytes) <= target) break;
     Tile& t = tiles_[key];
     const std::size_t freed = t.table.slots.capacity() * sizeof(DenseVoxel);
     if (SpillTile(key, &t)) bytes -= freed;
@@ -205,7 +228,7 @@ std::size_t DenseModel::CountPoints() const {
 
 Cloud::Ptr DenseModel::ToCloud() const {
   auto cloud = std::make_shared<Cloud>();
-  cloud->points.reserve(size_);
+  if (spills_ == 0) cloud->points.reserve(size_);  // exact only then
   ForEachTile([&](const Cloud& tile) {
     cloud->points.insert(cloud->points.end(), tile.points.begin(), tile.points.end());
   });

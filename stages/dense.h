@@ -64,6 +64,8 @@ class DenseTileStore {
  public:
   virtual ~DenseTileStore() = default;
   virtual void Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) = 0;
+  // The tile becomes exactly `voxels` (a compaction: all or nothing).
+  virtual void Replace(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) = 0;
   virtual std::vector<DenseVoxel> Read(const DenseTileKey& tile) const = 0;
   virtual void Remove(const DenseTileKey& tile) = 0;
 };
@@ -76,7 +78,9 @@ class DenseModel {
   void SetTileStore(DenseTileStore* store) { store_ = store; }
   // Adds the finite points of `scan` (placed by T_world_sensor); returns how many. Then
   // spills the tiles it left alone long enough, and more if memory_max_mb asks (with a
-  // store). A spill appends: it never reads the store, so its cost is the table's bytes.
+  // store). A spill appends: it never reads the store, so its cost is the table's bytes;
+  // a tile whose appended records pass twice its voxels (and 4096) is read, merged and
+  // replaced, so that the store stays within about twice the model.
   int Add(const Scan& scan);
   // The filtered cloud in the world frame (one centroid per voxel), tile by tile in tile
   // order, each in hash order. Reads spilled tiles back: for small models; exports
@@ -86,14 +90,16 @@ class DenseModel {
   // merged with what came after it, one tile at a time.
   void ForEachTile(const std::function<void(const Cloud&)>& fn) const;
   std::size_t CountPoints() const;  // exact, reading spilled tiles back
-  // Voxels so far: exact while nothing is spilled; with spilled tiles, new voxels not
-  // yet merged are counted even if the tile on disk has them (an upper bound).
+  // Voxels so far: exact while nothing is spilled; with spilled tiles, a voxel appended
+  // to a tile more than once counts each time until the tile is compacted (an upper
+  // bound, at most about twice the truth).
   std::size_t size() const { return size_; }
   // Of the tables in memory: after each Add with a store, under memory_max_mb unless the
   // last scan's tiles alone pass it or the store refuses.
   std::size_t MemoryBytes() const;
   int tiles_spilled() const { return spills_; }    // appends to the store so far
   int tiles_appended() const { return appends_; }  // of them, to a tile already there
+  int tiles_compacted() const { return compactions_; }
   std::size_t points_saturated() const { return saturated_; }  // returns past a voxel's count limit
   const DenseOptions& options() const { return options_; }
 
@@ -110,6 +116,8 @@ class DenseModel {
     Table table;             // the whole tile, or (spilled) what came after the spills
     bool spilled = false;    // the store holds the tile's earlier tables
     long last_scan = 0;      // the last scan that added to it
+    std::size_t records_on_disk = 0;   // voxel records appended since the last compaction
+    std::size_t voxels_on_disk = 0;    // distinct voxels at the last compaction
   };
   void Spill();
   bool SpillTile(const DenseTileKey& key, Tile* t);  // false: the store refused
@@ -122,7 +130,7 @@ class DenseModel {
   std::size_t size_ = 0;
   std::size_t saturated_ = 0;
   long scans_ = 0;
-  int spills_ = 0, appends_ = 0;
+  int spills_ = 0, appends_ = 0, compactions_ = 0;
 };
 
 }  // namespace roomex

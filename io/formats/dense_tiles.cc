@@ -4,12 +4,15 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
 #include <system_error>
+
+#include "io/formats/atomic_file.h"
 
 
 namespace roomex::io {
@@ -34,41 +37,74 @@ std::string DenseTileFiles::PathOf(const DenseTileKey& t) const {
       .string();
 }
 
-void DenseTileFiles::Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
-  const std::string path = PathOf(tile);
+namespace {
+std::string Chunk(const std::vector<DenseVoxel>& voxels) {
   std::string bytes(kMagic, sizeof(kMagic));
   const std::uint32_t version = kVersion;
   const std::uint64_t n = voxels.size();
   bytes.append(reinterpret_cast<const char*>(&version), sizeof(version));
   bytes.append(reinterpret_cast<const char*>(&n), sizeof(n));
   bytes.append(reinterpret_cast<const char*>(voxels.data()), voxels.size() * sizeof(DenseVoxel));
+  return bytes;
+}
+}  // namespace
+
+void DenseTileFiles::Append(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
+  const std::string path = PathOf(tile);
+  if (torn_.count(tile)) throw std::runtime_error(path + ": torn by an earlier failed write");
+  const std::string bytes = Chunk(voxels);
   // Scratch: the folder is emptied when a session opens, so no fsync.
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error(path + ": cannot open the dense model's tile: " + std::strerror(errno));
   const off_t before = ::lseek(fd, 0, SEEK_END);
+  auto fail = [&](int err) {
+    // Cut the file back to its last whole chunk (by name: fd may be closed already).
+    if (before < 0 || ::truncate(path.c_str(), before) != 0) torn_.insert(tile);
+    throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+  };
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
     if (w < 0 && errno == EINTR) continue;
     if (w <= 0) {
       const int err = w < 0 ? errno : EIO;
-      if (before >= 0 && ::ftruncate(fd, before) != 0) {
-        // The cut failed too: the file's last chunk is torn, and Read will say so.
-      }
       ::close(fd);
-      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+      fail(err);
     }
     done += static_cast<std::size_t>(w);
   }
-  if (::close(fd) != 0) throw std::runtime_error(path + ": write failed: " + std::strerror(errno));
+  if (::close(fd) != 0) fail(errno);
+}
+
+void DenseTileFiles::Replace(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
+  // A temporary beside it, renamed over it; no fsync (scratch, as above).
+  const std::string path = PathOf(tile), tmp = TemporaryPathFor(path);
+  const std::string bytes = Chunk(voxels);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed (compacting the tile)");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": rename failed (compacting the tile): " + std::strerror(errno));
+  }
+  torn_.erase(tile);
 }
 
 std::vector<DenseVoxel> DenseTileFiles::Read(const DenseTileKey& tile) const {
   const std::string path = PathOf(tile);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open the dense model's tile");
-  std::error_code ec;
-  const std::uintmax_t file_bytes = fs::file_size(path, ec);
+  if (torn_.count(tile)) throw std::runtime_error(path + ": torn by an earlier failed write");
+  in.seekg(0, std::ios::end);
+  const std::streamoff file_bytes = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (!in || file_bytes < 0) throw std::runtime_error(path + ": cannot read the dense model's tile");
   std::vector<DenseVoxel> voxels;
   for (int chunk = 0; in.peek() != std::char_traits<char>::eof(); ++chunk) {
     char magic[4];
@@ -80,7 +116,7 @@ std::vector<DenseVoxel> DenseTileFiles::Read(const DenseTileKey& tile) const {
     if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0 || version != kVersion)
       throw std::runtime_error(path + ": chunk " + std::to_string(chunk) +
                                " is not a dense model tile of this version");
-    const std::uintmax_t left = ec ? 0 : file_bytes - static_cast<std::uintmax_t>(in.tellg());
+    const std::uint64_t left = static_cast<std::uint64_t>(file_bytes - in.tellg());
     if (n > kMaxVoxels || voxels.size() + n > kMaxVoxels)
       throw std::runtime_error(path + ": chunk " + std::to_string(chunk) + " declares " +
                                std::to_string(n) + " voxels");

@@ -345,7 +345,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
   j["dense_points"] = r.dense_points;
   j["dense_model_bytes"] = r.dense_model_bytes;
   j["memory_peak_bytes"] = r.memory_peak_bytes;
-  j["dense_tiles"] = {{"spilled", r.dense_tiles_spilled}, {"appended", r.dense_tiles_appended}};
+  j["dense_tiles"] = {{"spilled", r.dense_tiles_spilled}, {"appended", r.dense_tiles_appended}, {"compacted", r.dense_tiles_compacted}};
   j["dense_points_saturated"] = r.dense_points_saturated;
   double total_ms = 0.0;
   std::vector<double> per_scan;

@@ -68,6 +68,7 @@ struct RunReport {
   std::map<std::string, std::size_t> memory_peak_bytes;
   int dense_tiles_spilled = 0;
   int dense_tiles_appended = 0;
+  int dense_tiles_compacted = 0;
   std::size_t dense_points_saturated = 0;  // returns dropped at a voxel's count limit
   // Simulation only (negative when not measured): surface coverage of the dense model
   // and of the oracle (scans from every reachable grid position), at tolerance_m, plus

@@ -75,6 +75,7 @@ class MapStore : public DenseTileStore {
   void Append(const DenseTileKey& t, const std::vector<DenseVoxel>& v) override {
     tiles[t].insert(tiles[t].end(), v.begin(), v.end());
   }
+  void Replace(const DenseTileKey& t, const std::vector<DenseVoxel>& v) override { tiles[t] = v; }
   std::vector<DenseVoxel> Read(const DenseTileKey& t) const override { return tiles.at(t); }
   void Remove(const DenseTileKey& t) override { tiles.erase(t); }
   std::map<DenseTileKey, std::vector<DenseVoxel>> tiles;
@@ -160,6 +161,63 @@ TEST(DenseModelTest, TilesInMemoryStayUnderTheirBudgetWhateverTheirAge) {
   EXPECT_GT(bounded.tiles_spilled(), 10);
   EXPECT_GT(bounded.tiles_appended(), 0);
   EXPECT_EQ(Sorted(*kept.ToCloud()), Sorted(*bounded.ToCloud()));
+}
+
+// Two tiles, the robot going back and forth between them: every visit appends the same
+// voxels again. Once a tile's records pass twice its voxels (and 4096) it is compacted,
+// so the store stays near the model's size instead of growing with the visits, and
+// size() stays within twice the truth.
+TEST(DenseModelTest, ATileAppendedOnEveryVisitIsCompactedSoTheStoreStaysNearTheModel) {
+  DenseOptions o;
+  o.spill_after_scans = 1;
+  DenseModel kept(o), spilled(o);
+  MapStore store;
+  spilled.SetTileStore(&store);
+  for (int s = 0; s < 200; ++s) {
+    std::vector<Eigen::Vector3f> pts;
+    const float x0 = s % 2 == 0 ? 1.0f : 9.0f;  // tile 0 or tile 2
+    for (int i = 0; i < 30; ++i)
+      for (int z = 0; z < 20; ++z) pts.emplace_back(x0, 0.05f * i + 0.5f, 0.05f * z);
+    const Scan scan = ScanOf(pts, Eigen::Vector3d(x0, 1.0, 1.0));
+    kept.Add(scan);
+    spilled.Add(scan);
+  }
+  std::size_t records = 0;
+  for (const auto& [key, voxels] : store.tiles) records += voxels.size();
+  EXPECT_GT(spilled.tiles_compacted(), 4);
+  EXPECT_LE(records, 2u * (4096u + 600u));  // 2 tiles of 600 voxels, 100 visits each
+  EXPECT_LE(spilled.size(), 2 * kept.size() + 2 * 4096u);
+  EXPECT_EQ(spilled.CountPoints(), kept.size());
+  EXPECT_EQ(Sorted(*kept.ToCloud()), Sorted(*spilled.ToCloud()));
+}
+
+// A voxel at its count limit across a spill: the later returns fill it up to the limit
+// (at their mean offset) instead of being dropped whole, so its centroid is where the
+// model kept in memory has it.
+TEST(DenseModelTest, AVoxelSaturatedAcrossASpillKeepsItsCentroid) {
+  DenseOptions o;
+  o.spill_after_scans = 1;
+  DenseModel kept(o), spilled(o);
+  MapStore store;
+  spilled.SetTileStore(&store);
+  const Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // points in the world frame
+  const Scan first = ScanOf({{0.001f, 0.001f, 0.001f}}, origin);
+  const Scan away = ScanOf({{9.0f, 9.0f, 1.0f}}, origin);
+  const Scan many =
+      ScanOf(std::vector<Eigen::Vector3f>(1 << 20, Eigen::Vector3f(0.019f, 0.019f, 0.019f)), origin);
+  for (const Scan* s : {&first, &away, &many, &away}) {
+    kept.Add(*s);
+    spilled.Add(*s);
+  }
+  ASSERT_GT(spilled.tiles_appended(), 0);
+  auto centroid_near_origin = [](const DenseModel& m) {
+    const Cloud::Ptr cloud = m.ToCloud();
+    for (const auto& p : cloud->points)
+      if (p.x < 1.0f) return Eigen::Vector3f(p.x, p.y, p.z);
+    return Eigen::Vector3f(-1.0f, -1.0f, -1.0f);
+  };
+  EXPECT_LT((centroid_near_origin(kept) - centroid_near_origin(spilled)).norm(), 1e-4f);
+  EXPECT_NEAR(centroid_near_origin(spilled).x(), 0.019f, 1e-4f);
 }
 
 // Far from the origin a float sum of many returns loses the centroid; the integer

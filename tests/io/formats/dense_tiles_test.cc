@@ -26,7 +26,8 @@ TEST(DenseTileFilesTest, ATileComesBackAsItWasWritten) {
 }
 
 // Each append is a chunk of its own; the tile reads back as all of them in order (the
-// same voxel twice is the model's to sum), and a second chunk torn short is named.
+// same voxel twice is the model's to sum), a replace leaves one chunk, and a second
+// chunk torn short is named.
 TEST(DenseTileFilesTest, AppendsComeBackInOrderAndATornLastChunkIsNamed) {
   DenseTileFiles files(Dir("tiles_appends"));
   files.Append({2, -1}, {{7, {1, 1, 1}, 1}, {8, {2, 2, 2}, 2}});
@@ -37,6 +38,10 @@ TEST(DenseTileFilesTest, AppendsComeBackInOrderAndATornLastChunkIsNamed) {
   EXPECT_EQ(back[2].count, 3u);
   EXPECT_EQ(back[1].sum[1], 2u);
   const fs::path path = fs::path(files.dir()) / "tile_2_-1.bin";
+  files.Replace({2, -1}, {{7, {4, 4, 4}, 4}});  // a compaction: one chunk
+  ASSERT_EQ(files.Read({2, -1}).size(), 1u);
+  EXPECT_EQ(files.Read({2, -1})[0].count, 4u);
+  files.Append({2, -1}, {{9, {1, 1, 1}, 1}});
   fs::resize_file(path, fs::file_size(path) - 4);
   try {
     files.Read({2, -1});

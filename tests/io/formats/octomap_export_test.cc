@@ -80,9 +80,6 @@ TEST(OctomapExportTest, ColourTreeAndBinaryTreeReadBackWithTheSameStates) {
   EXPECT_LE(color->getNumLeafNodes(), voxels * 6 / 10) << voxels << " voxels";
 }
 
-// The exports used to swap std::cout's buffer for null while OctoMap wrote (a data race
-// with serve's network threads, and a dead stream after an exception). They must leave
-// the console alone: same buffer, nothing printed, the stream still good.
 // The building's .bt is written from the model's own tree, made maximum likelihood in
 // place: the file is byte for byte the one the copying writer gives, and the model's
 // states (its dense snapshot) are unchanged, so the colour tree written after is too.
@@ -108,6 +105,9 @@ TEST(OctomapExportTest, TheInPlaceBinaryTreeIsTheCopyingOnesFileAndLeavesTheStat
   EXPECT_EQ(changed, 0);
 }
 
+// The exports used to swap std::cout's buffer for null while OctoMap wrote (a data race
+// with serve's network threads, and a dead stream after an exception). They must leave
+// the console alone: same buffer, nothing printed, the stream still good.
 TEST(OctomapExportTest, WritesNothingToTheConsoleAndLeavesCoutUntouched) {
   const VoxelModel m = ScannedBoxRoom();
   std::ostringstream captured;

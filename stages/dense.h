@@ -78,8 +78,8 @@ class DenseModel {
   void SetTileStore(DenseTileStore* store) { store_ = store; }
   // Adds the finite points of `scan` (placed by T_world_sensor); returns how many. Then
   // spills the tiles it left alone long enough, and more if memory_max_mb asks (with a
-  // store). A spill appends: it never reads the store, so its cost is the table's bytes;
-  // a tile whose appended records pass twice its voxels (and 4096) is read, merged and
+  // store). A spill appends without reading the store, so its cost is the table's bytes;
+  // only a tile whose records pass twice its voxels (and 4096) is read, merged and
   // replaced, so that the store stays within about twice the model.
   int Add(const Scan& scan);
   // The filtered cloud in the world frame (one centroid per voxel), tile by tile in tile
@@ -116,8 +116,8 @@ class DenseModel {
     Table table;             // the whole tile, or (spilled) what came after the spills
     bool spilled = false;    // the store holds the tile's earlier tables
     long last_scan = 0;      // the last scan that added to it
-    std::size_t records_on_disk = 0;   // voxel records appended since the last compaction
-    std::size_t voxels_on_disk = 0;    // distinct voxels at the last compaction
+    std::size_t records_on_disk = 0;  // voxel records in the store, repeats included
+    std::size_t voxels_on_disk = 0;   // distinct ones at the first spill or last compaction
   };
   void Spill();
   bool SpillTile(const DenseTileKey& key, Tile* t);  // false: the store refused

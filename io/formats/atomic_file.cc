@@ -29,7 +29,11 @@ std::string TemporaryPathFor(const std::string& path) {
   return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
 }
 
-void CommitFileAtomic(const std::string& tmp, const std::string& path) {
+void CommitFileAtomic(const std::string& tmp, const std::string& path, FileSync sync) {
+  if (sync == FileSync::kNoSync) {
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) Fail(path, "rename failed", errno, tmp);
+    return;
+  }
   const int fd = ::open(tmp.c_str(), O_RDONLY);
   if (fd < 0) Fail(path, "cannot reopen the temporary file", errno, tmp);
   if (::fsync(fd) != 0) {
@@ -49,7 +53,7 @@ void CommitFileAtomic(const std::string& tmp, const std::string& path) {
   }
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& text) {
+void WriteFileAtomic(const std::string& path, const std::string& text, FileSync sync) {
   const std::string tmp = TemporaryPathFor(path);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) Fail(path, "cannot open for writing", errno, "");
@@ -65,7 +69,7 @@ void WriteFileAtomic(const std::string& path, const std::string& text) {
     done += static_cast<std::size_t>(n);
   }
   if (::close(fd) != 0) Fail(path, "write failed", errno, tmp);
-  CommitFileAtomic(tmp, path);
+  CommitFileAtomic(tmp, path, sync);
 }
 
 void WriteFileAtomicStream(const std::string& path,

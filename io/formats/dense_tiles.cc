@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -13,7 +12,6 @@
 #include <system_error>
 
 #include "io/formats/atomic_file.h"
-
 
 namespace roomex::io {
 namespace fs = std::filesystem;
@@ -77,22 +75,7 @@ void DenseTileFiles::Append(const DenseTileKey& tile, const std::vector<DenseVox
 }
 
 void DenseTileFiles::Replace(const DenseTileKey& tile, const std::vector<DenseVoxel>& voxels) {
-  // A temporary beside it, renamed over it; no fsync (scratch, as above).
-  const std::string path = PathOf(tile), tmp = TemporaryPathFor(path);
-  const std::string bytes = Chunk(voxels);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed (compacting the tile)");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": rename failed (compacting the tile): " + std::strerror(errno));
-  }
+  WriteFileAtomic(PathOf(tile), Chunk(voxels), FileSync::kNoSync);  // scratch, as above
   torn_.erase(tile);
 }
 

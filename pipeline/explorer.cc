@@ -295,11 +295,16 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
 
   // 2D (section 2): jump edges inside explored rooms are not frontiers any more (the 3D
   // stage has covered the room); the edge must lie well inside, not on its doorway.
+  // (A room's box first: the ring test over every room per edge grew with the building.)
   auto inside_done_room = [&](const JumpEdge& e) {
-    for (std::size_t r = 0; r < s_.rooms.size(); ++r)
-      if (s_.progress[r].status == RoomProgress::Status::kDone &&
-          InsideRingBy(s_.rooms[r].polygon, e.seg.mid(), options_.grid.robot_radius_m))
-        return true;
+    const Vec2 mid = e.seg.mid();
+    for (std::size_t r = 0; r < s_.rooms.size(); ++r) {
+      const Room& room = s_.rooms[r];
+      if (s_.progress[r].status != RoomProgress::Status::kDone ||
+          (!room.bbox.isEmpty() && !room.bbox.contains(mid)))
+        continue;
+      if (InsideRingBy(room.polygon, mid, options_.grid.robot_radius_m)) return true;
+    }
     return false;
   };
   std::vector<JumpEdge> edges;

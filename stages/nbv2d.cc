@@ -1,5 +1,6 @@
 #include "stages/nbv2d.h"
 
+#include "stages/places.h"
 #include "stages/types.h"
 
 #include <algorithm>
@@ -7,37 +8,9 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 
 namespace roomex {
 namespace {
-// Places (past scans, failed goals) hashed in cells of the radius asked about, so that
-// "is p within r of one of them" looks at nine cells instead of every scan so far.
-class Places {
- public:
-  Places(const std::vector<Vec2>& places, double r) : r_(r), cell_(std::max(r, 0.05)) {
-    if (r_ <= 0.0) return;
-    for (const Vec2& q : places) cells_[Key(Index(q.x()), Index(q.y()))].push_back(q);
-  }
-  bool Near(const Vec2& p) const {
-    if (r_ <= 0.0 || cells_.empty()) return false;
-    const std::int64_t ix = Index(p.x()), iy = Index(p.y());
-    for (std::int64_t dy = -1; dy <= 1; ++dy)
-      for (std::int64_t dx = -1; dx <= 1; ++dx) {
-        const auto it = cells_.find(Key(ix + dx, iy + dy));
-        if (it == cells_.end()) continue;
-        for (const Vec2& q : it->second)
-          if ((p - q).norm() < r_) return true;
-      }
-    return false;
-  }
-
- private:
-  std::int64_t Index(double v) const { return static_cast<std::int64_t>(std::floor(v / cell_)); }
-  static std::int64_t Key(std::int64_t ix, std::int64_t iy) { return CellKey(ix, iy); }
-  double r_, cell_;
-  std::unordered_map<std::int64_t, std::vector<Vec2>> cells_;
-};
 // Every cell on the way from `a` to `b` is explored and not occupied.
 bool SeesThrough(const OccupancyGrid& g, const Vec2& a, const Vec2& b) {
   const int steps = static_cast<int>(std::ceil((b - a).norm() / (0.5 * g.resolution_m()))) + 1;
@@ -114,8 +87,8 @@ struct Nbv2d::Context {
   const OccupancyGrid& grid;
   const DistanceField& distances;
   const std::vector<Vec2>& visited_xy;
-  Places visited;
-  Places failed;
+  NearPlaces visited;
+  NearPlaces failed;
   std::vector<char> open;
   double k1 = 0.0, k2 = 0.0;
 };
@@ -290,8 +263,8 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
               grid,
               distances,
               visited,
-              Places(visited, options_.visited_radius_m),
-              Places(failed, options_.visited_radius_m),
+              NearPlaces(visited, options_.visited_radius_m),
+              NearPlaces(failed, options_.visited_radius_m),
               std::vector<char>(n),
               0.0,
               0.0};

@@ -1,5 +1,7 @@
 #include "stages/nbv3d.h"
 
+#include "stages/places.h"
+
 #include <algorithm>
 #include <functional>
 #include <cmath>
@@ -279,6 +281,7 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
   const int stride =
       std::max(1, static_cast<int>(std::lround(options_.candidate_step_m / model.voxel_size_m())));
   const BodyCheck body(model, body_);
+  const NearPlaces spent(visited, options_.revisit_radius_m);
   for (int y = 0; y < dims.y(); y += stride)
     for (int x = 0; x < dims.x(); x += stride) {
       if (!model.InFootprint(x, y) || model.State(x, y, layer) != VoxelState::kEmpty) continue;
@@ -287,9 +290,7 @@ Nbv3dResult Nbv3d::Run(const VoxelModel& model, const DistanceField& distances,
       const Eigen::Vector3d centre = model.Center(c.voxel);
       c.sensor_world = Eigen::Vector3d(centre.x(), centre.y(), sensor_.mount_height_m);
       const Vec2 xy = centre.head<2>();
-      bool spent = false;
-      for (const Vec2& p : visited) spent |= (p - xy).norm() < options_.revisit_radius_m;
-      if (spent) continue;
+      if (spent.Near(xy)) continue;
       if (!body.Free(xy)) {
         ++out.rejected_collision;
         continue;

@@ -218,8 +218,16 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
   squeeze_clearance_m_ =
       options.squeeze_m > 0.0 ? std::max(g.RequiredClearanceM() - options.squeeze_m, 1e-6) : 0.0;
   const std::size_t si = g.Index(s);
+  start_idx_ = si;
   dist_m_[si] = static_cast<float>(start_len_m);
   open_.emplace_back(static_cast<double>(dist_m_[si]), si);
+}
+
+bool DistanceField::Enterable(const CellIndex& n) const {
+  const OccupancyGrid& g = *grid_;
+  return Passable(g, n, options_) ||
+         (squeeze_clearance_m_ > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
+          g.DistanceToObstacleM(n) >= squeeze_clearance_m_);
 }
 
 void DistanceField::Settle(std::size_t idx, double limit_m) const {
@@ -240,10 +248,8 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
       const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
       double step = kCost[d] * res;
       if (!Passable(g, n, options_)) {
-        if (!(squeeze_clearance_m_ > 0.0 && g.Inside(n) && g.Explored(n) && !g.Occupied(n) &&
-              g.DistanceToObstacleM(n) >= squeeze_clearance_m_))
-          continue;
-        step *= options_.squeeze_cost;
+        if (!Enterable(n)) continue;
+        step *= options_.squeeze_cost;  // a squeeze
       }
       const std::size_t ni = g.Index(n);
       const float nd = static_cast<float>(f + step);
@@ -256,20 +262,65 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
   }
 }
 
+bool DistanceField::InPocket(std::size_t idx) const {
+  const OccupancyGrid& g = *grid_;
+  if (probe_.empty()) probe_.assign(dist_m_.size(), kUnprobed);
+  if (probe_[idx] != kUnprobed) return probe_[idx] == kPocket;
+  if (std::isfinite(dist_m_[idx])) return false;  // reached already
+  const int w = g.width();
+  // A flood fill over the cells a path may enter. It stops at a cell the search has
+  // reached (the start among them) or one an earlier flood found not to be in a pocket,
+  // and after kMaxPocketCells cells: then idx is not in one. Every cell it visited shares
+  // idx's answer, so no cell is flooded twice for a field.
+  std::vector<std::size_t> seen{idx}, todo{idx};
+  probe_[idx] = kFlooding;
+  bool pocket = true;
+  while (!todo.empty() && pocket) {
+    const std::size_t at = todo.back();
+    todo.pop_back();
+    const CellIndex c{static_cast<int>(at % w), static_cast<int>(at / w)};
+    for (int d = 0; d < 8 && pocket; ++d) {
+      const CellIndex n{c.ix + kDx[d], c.iy + kDy[d]};
+      if (!Enterable(n)) continue;
+      const std::size_t ni = g.Index(n);
+      if (probe_[ni] == kFlooding) continue;
+      if (probe_[ni] == kNotPocket || std::isfinite(dist_m_[ni]) || seen.size() >= kMaxPocketCells) {
+        pocket = false;
+        break;
+      }
+      probe_[ni] = kFlooding;
+      seen.push_back(ni);
+      todo.push_back(ni);
+    }
+  }
+  for (std::size_t i : seen) probe_[i] = pocket ? kPocket : kNotPocket;
+  if (pocket) pocket_cells_ += seen.size();
+  return pocket;
+}
+
+void DistanceField::SettleOrProbe(std::size_t idx, double limit_m) const {
+  Settle(idx, std::min(limit_m, kPocketProbeM));
+  if (limit_m <= kPocketProbeM || open_.empty() || open_.front().first >= dist_m_[idx]) return;
+  if (InPocket(idx)) return;
+  Settle(idx, limit_m);
+}
+
 double DistanceField::DistanceM(const Vec2& p) const {
-  const CellIndex c = grid_->ToCell(p);
-  if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
-  const std::size_t idx = grid_->Index(c);
-  Settle(idx, std::numeric_limits<double>::infinity());
-  return dist_m_[idx];
+  bool exact = true;
+  return DistanceWithinM(p, std::numeric_limits<double>::infinity(), &exact);
 }
 
 double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
   *exact = true;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
   const CellIndex c = grid_->ToCell(p);
-  if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
+  if (!grid_->Inside(c) || !start_ok_) return kInf;
   const std::size_t idx = grid_->Index(c);
-  Settle(idx, within_m);
+  // No path steps onto a cell it may not enter (only the start may be one).
+  if (idx != start_idx_ && !Enterable(c)) return kInf;
+  if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
+  SettleOrProbe(idx, within_m);
+  if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
   if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];
   // Every open cell is at least open_.front() from the start, and so is p.
   *exact = false;

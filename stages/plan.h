@@ -2,6 +2,7 @@
 // A* for one goal; a Dijkstra distance field for the path lengths d_j to many goals.
 #pragma once
 
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -69,6 +70,15 @@ PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& go
 // distance until its own is final, so that a decision looking near the robot (a 3D view
 // in its room) does not pay for the whole building. The grid must outlive the field and
 // not change while it is used.
+//
+// A query never settles the whole map to learn that its cell cannot be reached: a cell
+// no path may enter is unreachable at once, and before a query would settle cells beyond
+// kPocketProbeM, a flood fill from its cell bounded by kMaxPocketCells tells whether it
+// lies in a pocket (a part of the map cut off from the start, such as the floor behind
+// furniture); what the fill found is remembered per cell, so that every later query in
+// the same part is answered at once.
+// Only a cell in a cut-off part larger than that costs a search of the whole reachable
+// map, and then once per field.
 class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
@@ -79,8 +89,21 @@ class DistanceField {
   double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
   bool start_ok() const { return start_ok_; }
   std::size_t cells_settled() const { return settled_; }
+  // Cells found in pockets (cut off, known unreachable without a full search).
+  std::size_t pocket_cells() const { return pocket_cells_; }
+
+  static constexpr double kPocketProbeM = 10.0;
+  static constexpr std::size_t kMaxPocketCells = 20000;
 
  private:
+  // Whether a path may step onto cell n (traversable, or a squeeze).
+  bool Enterable(const CellIndex& n) const;
+  // Whether cell idx lies in a part of the map cut off from the start of at most
+  // kMaxPocketCells cells (remembered in probe_); false when it is reached, reachable or
+  // too large to tell.
+  bool InPocket(std::size_t idx) const;
+  // Settles up to limit_m, first proving idx cut off if that would run past kPocketProbeM.
+  void SettleOrProbe(std::size_t idx, double limit_m) const;
   // Settles cells until cell idx is final or the nearest open cell is beyond limit_m.
   void Settle(std::size_t idx, double limit_m) const;
   const OccupancyGrid* grid_;
@@ -89,6 +112,11 @@ class DistanceField {
   mutable std::vector<float> dist_m_;
   mutable std::vector<std::pair<double, std::size_t>> open_;  // a min-heap of (distance, cell)
   mutable std::size_t settled_ = 0;
+  // Per cell, what a pocket probe found (allocated at the first probe).
+  enum : std::uint8_t { kUnprobed = 0, kFlooding, kNotPocket, kPocket };
+  mutable std::vector<std::uint8_t> probe_;
+  mutable std::size_t pocket_cells_ = 0;
+  std::size_t start_idx_ = 0;
   bool start_ok_ = false;
 };
 

@@ -221,7 +221,21 @@ int VoxelModel::Integrate(const Scan& scan, double angular_step_rad) {
   for (const octomap::OcTreeKey& k : occupied_keys) tree.updateNode(k, true, true);
   tree.updateInnerOccupancy();
   ++scans_integrated_;
-  Resnapshot();
+  // Only the voxels this scan updated can have changed state (updates are lazy, so no
+  // node is pruned; a pruned node expanded on the way gives its children its own value):
+  // the snapshot is refreshed there, not over the whole cuboid, which for a building's
+  // model costs a search per voxel of the building on every scan.
+  auto refresh = [&](const octomap::OcTreeKey& k) {
+    const VoxelIndex v(k[0] - impl_->key_min[0], k[1] - impl_->key_min[1],
+                       k[2] - impl_->key_min[2]);
+    if (!Inside(v)) return;
+    const octomap::OcTreeNode* n = tree.search(k);
+    state_[Linear(v)] = n == nullptr                ? VoxelState::kUnseen
+                        : tree.isNodeOccupied(n) ? VoxelState::kOccupied
+                                                 : VoxelState::kEmpty;
+  };
+  for (const octomap::OcTreeKey& k : free_keys) refresh(k);
+  for (const octomap::OcTreeKey& k : occupied_keys) refresh(k);
   if (angular_step_rad > 0.0) {
     for (const octomap::OcTreeKey& k : occupied_keys) {
       const VoxelIndex v(k[0] - impl_->key_min[0], k[1] - impl_->key_min[1],

@@ -260,4 +260,61 @@ TEST(PlanTest, ASqueezeIsCrossedOnlyWhenThereIsNoOtherWayAndCostsMore) {
 }
 
 }  // namespace
+// A 40 x 30 m explored floor with a 2 x 2 m box walled in at its far end (the floor
+// behind furniture): asking for the box must not search the whole floor to learn that
+// no path leads there, and neither must asking for a cell on a wall. Distances to
+// reachable cells stay those of a field that was never asked about the box.
+TEST(PlanTest, ACutOffPocketIsUnreachableWithoutSearchingTheWholeFloor) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {40, 0}, {40, 30}, {0, 30}}});
+  std::vector<Vec2> box;
+  for (double t = 0.0; t <= 3.0; t += 0.02) {
+    box.push_back({35.0 + t, 25.0});
+    box.push_back({35.0 + t, 28.0});
+    box.push_back({35.0, 25.0 + t});
+    box.push_back({38.0, 25.0 + t});
+  }
+  g.MarkOccupied(box);
+  g.UpdateTraversable();
+  const Vec2 in_box(36.5, 26.5), on_wall(35.0, 26.5), far(30.0, 5.0);
+  ASSERT_TRUE(g.Traversable(g.ToCell(in_box)));
+  ASSERT_FALSE(g.Traversable(g.ToCell(on_wall)));
+  const std::size_t floor_cells = static_cast<std::size_t>(40 * 30 / (0.05 * 0.05));
+
+  const DistanceField df(g, {2, 2});
+  EXPECT_TRUE(std::isinf(df.DistanceM(on_wall)));
+  EXPECT_EQ(df.cells_settled(), 0u) << "a cell no path may enter needs no search";
+  EXPECT_TRUE(std::isinf(df.DistanceM(in_box)));
+  EXPECT_GT(df.pocket_cells(), 0u);
+  EXPECT_LT(df.cells_settled(), floor_cells / 4) << "the search stopped near the start";
+  // Every other cell of the box is known at once.
+  const std::size_t settled = df.cells_settled();
+  EXPECT_TRUE(std::isinf(df.DistanceM(in_box + Vec2(0.5, 0.5))));
+  EXPECT_EQ(df.cells_settled(), settled);
+  bool exact = false;
+  EXPECT_TRUE(std::isinf(df.DistanceWithinM(in_box, 5.0, &exact)));
+  EXPECT_TRUE(exact);
+  // A reachable cell far away: the distance of a field never asked about the box.
+  const DistanceField fresh(g, {2, 2});
+  EXPECT_FLOAT_EQ(df.DistanceM(far), fresh.DistanceM(far));
+  EXPECT_NEAR(df.DistanceM(far), 28.0 + (M_SQRT2 - 1.0) * 3.0, 0.2);  // 8-connected
+}
+
+// A cut-off part larger than a pocket probe holds is still found unreachable (by a search
+// of the reachable floor).
+TEST(PlanTest, ALargeCutOffPartIsStillUnreachable) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {20, 0}, {20, 10}, {0, 10}}});
+  std::vector<Vec2> wall;
+  for (double y = 0; y <= 10.0; y += 0.02) wall.push_back({8.0, y});
+  g.MarkOccupied(wall);
+  g.UpdateTraversable();
+  // The part beyond the wall: 12 x 10 m, far more cells than a probe floods.
+  ASSERT_GT(12.0 * 10.0 / (0.05 * 0.05), 2.0 * DistanceField::kMaxPocketCells);
+  const DistanceField df(g, {2, 5});
+  EXPECT_TRUE(std::isinf(df.DistanceM({19, 5})));
+  EXPECT_EQ(df.pocket_cells(), 0u);
+  EXPECT_NEAR(df.DistanceM({6, 5}), 4.0, 0.1);
+}
+
 }  // namespace roomex

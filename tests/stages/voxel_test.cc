@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include <octomap/OcTree.h>
+
 #include "stages/reach.h"
 #include "tests/stages/synthetic.h"
 
@@ -80,6 +82,36 @@ TEST(VoxelModelTest, RayIntegrationOnABoxRoomGivesWallsOccupiedAndAirEmpty) {
       }
   EXPECT_GT(checked, 1000);
   EXPECT_EQ(wrong, 0);
+}
+
+// After each scan only the voxels it updated are read back from the octree into the
+// snapshot, not the whole cuboid: the snapshot must still be the octree's state in every
+// voxel (a table in the room, so that scans from three spots disagree in places).
+TEST(VoxelModelTest, TheSnapshotIsTheOctreesStateInEveryVoxelAfterEveryScan) {
+  test::BoxWorld w = BoxRoom();
+  w.solids.push_back(Eigen::AlignedBox3d(Eigen::Vector3d(1.3, 0.9, 0.0), Eigen::Vector3d(2.5, 1.5, 0.75)));
+  const SensorOptions sensor;
+  VoxelModel m(VoxelOptions{}, Cuboid(w));
+  const octomap::OcTree& tree = m.octree();
+  const Eigen::Vector3i dims = m.dims();
+  int id = 0;
+  for (const Vec2& xy : {Vec2(0.9, 0.7), Vec2(3.3, 2.4), Vec2(2.1, 2.5)}) {
+    m.Integrate(test::BoxWorldScan(w, xy, sensor, id++));
+    int wrong = 0, seen = 0;
+    for (int z = 0; z < dims.z(); ++z)
+      for (int y = 0; y < dims.y(); ++y)
+        for (int x = 0; x < dims.x(); ++x) {
+          const Eigen::Vector3d c = m.Center({x, y, z});
+          const octomap::OcTreeNode* n = tree.search(c.x(), c.y(), c.z());
+          const VoxelState expected = n == nullptr              ? VoxelState::kUnseen
+                                      : tree.isNodeOccupied(n) ? VoxelState::kOccupied
+                                                               : VoxelState::kEmpty;
+          wrong += m.State(x, y, z) != expected;
+          seen += expected != VoxelState::kUnseen;
+        }
+    EXPECT_EQ(wrong, 0) << "after scan " << id;
+    EXPECT_GT(seen, 1000);
+  }
 }
 
 TEST(VoxelModelTest, EachSurfaceVoxelKeepsTheFinestSpacingAScanGaveIt) {

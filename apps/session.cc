@@ -1,6 +1,7 @@
 #include "apps/session.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -224,18 +225,14 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
   const bool done = d.kind == Decision::Kind::kExplorationDone;
   const int n = report_.scans;
   if (e.options().explore.mode == ExploreMode::kRooms) {
-    // figures/rooms.svg: the rooms found so far over the explored map (paper Fig. 4).
-    io::ExplorationFigure fig;
-    char title[200];
-    std::snprintf(title, sizeof(title), "%s - rooms after scan %d: %zu", session_.name.c_str(),
-                  n, e.rooms().size());
-    fig.title = title;
-    fig.context_boxes = session_.context_boxes;
-    fig.explored = e.exploration_polygon().Regions();
-    fig.boundary = e.exploration_polygon().BoundaryEdges();
-    fig.rooms = e.rooms();
-    fig.scan_positions = scan_positions_;
-    io::WriteExplorationSvg(folder_->FigurePath("rooms.svg"), fig);
+    // figures/rooms.svg is the whole building: redrawn at most every kRoomsFigureEvery
+    // (on a 256-room floor, drawing it after every scan took a third of the run), at the
+    // end, and by Finish if the last scans were not drawn yet.
+    rooms_figure_stale_ = true;
+    const auto now = std::chrono::steady_clock::now();
+    if (done || rooms_figure_at_ == std::chrono::steady_clock::time_point() ||
+        now - rooms_figure_at_ >= kRoomsFigureEvery)
+      WriteRoomsFigure();
   }
   if (session_.figure_per_scan || done) {
     io::ExplorationFigure fig;
@@ -257,6 +254,24 @@ void Session::SettleAndDraw(const Decision& d, const Pose2& robot, const std::st
     if (session_.figure_per_scan) io::WriteExplorationSvg(folder_->FigurePath(name), fig);
     if (done) io::WriteExplorationSvg(folder_->FigurePath("final.svg"), fig);
   }
+}
+
+void Session::WriteRoomsFigure() {
+  // figures/rooms.svg: the rooms found so far over the explored map (paper Fig. 4).
+  const Explorer& e = *explorer_;
+  io::ExplorationFigure fig;
+  char title[200];
+  std::snprintf(title, sizeof(title), "%s - rooms after scan %d: %zu", session_.name.c_str(),
+                report_.scans, e.rooms().size());
+  fig.title = title;
+  fig.context_boxes = session_.context_boxes;
+  fig.explored = e.exploration_polygon().Regions();
+  fig.boundary = e.exploration_polygon().BoundaryEdges();
+  fig.rooms = e.rooms();
+  fig.scan_positions = scan_positions_;
+  rooms_figure_at_ = std::chrono::steady_clock::now();
+  rooms_figure_stale_ = false;
+  io::WriteExplorationSvg(folder_->FigurePath("rooms.svg"), fig);
 }
 
 std::string Session::ProgressLine(const Decision& d, int max_scans, double move_m,
@@ -306,6 +321,13 @@ void Session::Finish(const std::string& status, double path_length_m) {
   report_.dense_tiles_compacted = e.dense().tiles_compacted();
   report_.dense_points_saturated = e.dense().points_saturated();
   report_.peak_rss_exploration_mb = PeakRssMb();
+  if (rooms_figure_stale_) {
+    try {
+      WriteRoomsFigure();
+    } catch (const std::runtime_error& err) {
+      report_.write_errors.push_back(err.what());
+    }
+  }
   if (session_.export_models && e.dense().size() > 0) {
     io::WriteDenseModel(e.dense(), folder_->ModelPath("dense.ply"), folder_->ModelPath("dense.pcd"));
     io::WriteBuildingOccupancy(e.scans(), e.options().voxel, e.ExploredBounds(),

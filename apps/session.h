@@ -4,6 +4,7 @@
 // decisions.jsonl, figures, the per-room voxel models, the dense model and report.json.
 #pragma once
 
+#include <chrono>
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -90,6 +91,11 @@ class Session {
   std::string reference_name_;
   std::vector<Eigen::Isometry3d> reference_poses_;
   void WritePoseFigure();
+  // figures/rooms.svg, and when it was last drawn (rooms mode).
+  void WriteRoomsFigure();
+  static constexpr std::chrono::seconds kRoomsFigureEvery{2};
+  std::chrono::steady_clock::time_point rooms_figure_at_{};
+  bool rooms_figure_stale_ = false;
 };
 
 // The process's peak resident set in MiB (VmHWM) since the last reset, and the reset.

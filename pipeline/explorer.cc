@@ -363,6 +363,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     d.goal = Pose2{g.x(), g.y(), std::atan2(g.y() - s_.robot_xy.y(), g.x() - s_.robot_xy.x())};
   } else {
     mode_->DecideWithoutFrontier(stages_, distances, &s_, &d);
+    timer.Lap("final");  // the final pass over the grid, growing rooms, entering them
   }
   s_.last_goal_2d = d.kind == Decision::Kind::kGoal && d.planner == Decision::Planner::k2d;
   d.times_ms = std::move(times);

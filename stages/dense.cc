@@ -128,7 +128,11 @@ int DenseModel::Add(const Scan& scan) {
 }
 
 DenseModel::Table DenseModel::Merged(const std::vector<DenseVoxel>& on_disk, const Table& later) {
+  // Sized once for every record (load at most 0.7 even if no voxel repeats): no rehash.
   Table merged;
+  std::size_t slots = 256;
+  while (10 * (on_disk.size() + later.size + 1) > 7 * slots) slots *= 2;
+  merged.slots.assign(slots, DenseVoxel{0, {0, 0, 0}, 0});
   for (const DenseVoxel& v : on_disk) merged.Merge(v);
   for (const DenseVoxel& v : later.slots)
     if (v.key != 0) merged.Merge(v);
@@ -221,8 +225,11 @@ void DenseModel::ForEachTile(const std::function<void(const Cloud&)>& fn) const 
 }
 
 std::size_t DenseModel::CountPoints() const {
+  if (counted_scans_ == scans_) return counted_points_;  // nothing added since
   std::size_t n = 0;
   for (const auto& [key, t] : tiles_) n += t.spilled ? Merged(key, t).size : t.table.size;
+  counted_points_ = n;
+  counted_scans_ = scans_;
   return n;
 }
 

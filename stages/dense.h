@@ -89,7 +89,7 @@ class DenseModel {
   // Each non-empty tile's centroids, in tile order; a spilled tile is read back and
   // merged with what came after it, one tile at a time.
   void ForEachTile(const std::function<void(const Cloud&)>& fn) const;
-  std::size_t CountPoints() const;  // exact, reading spilled tiles back
+  std::size_t CountPoints() const;  // exact, reading spilled tiles back (once per Add)
   // Voxels so far: exact while nothing is spilled; with spilled tiles, a voxel appended
   // to a tile more than once counts each time until the tile is compacted (an upper
   // bound, at most about twice the truth).
@@ -130,6 +130,10 @@ class DenseModel {
   std::size_t size_ = 0;
   std::size_t saturated_ = 0;
   long scans_ = 0;
+  // CountPoints' last answer and the scans it counted (-1: none yet), since a count
+  // reads every spilled tile back.
+  mutable std::size_t counted_points_ = 0;
+  mutable long counted_scans_ = -1;
   int spills_ = 0, appends_ = 0, compactions_ = 0;
 };
 

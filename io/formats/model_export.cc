@@ -2,6 +2,7 @@
 
 #include <ostream>
 #include <stdexcept>
+#include <vector>
 
 #include "io/formats/atomic_file.h"
 #include "io/formats/octomap_export.h"
@@ -23,24 +24,24 @@ void WriteDenseModel(const DenseModel& dense, const std::string& ply_path,
                      const std::string& pcd_path) {
   const std::size_t n = dense.CountPoints();  // exact: spilled tiles merged
   if (n == 0) throw std::runtime_error(pcd_path + ": the dense model is empty");
-  auto body = [&](std::ostream& os) {
-    dense.ForEachTile([&](const Cloud& tile) {
-      for (const pcl::PointXYZ& p : tile.points) {
-        const float v[3] = {p.x, p.y, p.z};
-        os.write(reinterpret_cast<const char*>(v), sizeof(v));
-      }
+  // Both files in one pass over the tiles, so that each spilled tile is read and merged
+  // once for the two (each commits only if both bodies were written in full).
+  WriteFileAtomicStream(ply_path, [&](std::ostream& ply) {
+    ply << "ply\nformat binary_little_endian 1.0\ncomment written by roomex\nelement vertex " << n
+        << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    WriteFileAtomicStream(pcd_path, [&](std::ostream& pcd) {
+      pcd << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
+             "TYPE F F F\nCOUNT 1 1 1\nWIDTH "
+          << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
+      std::vector<float> xyz;
+      dense.ForEachTile([&](const Cloud& tile) {
+        xyz.clear();
+        for (const pcl::PointXYZ& p : tile.points) xyz.insert(xyz.end(), {p.x, p.y, p.z});
+        const auto bytes = static_cast<std::streamsize>(xyz.size() * sizeof(float));
+        ply.write(reinterpret_cast<const char*>(xyz.data()), bytes);
+        pcd.write(reinterpret_cast<const char*>(xyz.data()), bytes);
+      });
     });
-  };
-  WriteFileAtomicStream(ply_path, [&](std::ostream& os) {
-    os << "ply\nformat binary_little_endian 1.0\ncomment written by roomex\nelement vertex " << n
-       << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
-    body(os);
-  });
-  WriteFileAtomicStream(pcd_path, [&](std::ostream& os) {
-    os << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
-          "TYPE F F F\nCOUNT 1 1 1\nWIDTH "
-       << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
-    body(os);
   });
 }
 

@@ -182,9 +182,20 @@ class RoomsMode : public ModePolicy {
   bool DecideWithoutFrontier(const ModeStages& st, const DistanceField& distances,
                              ExplorerState* s, Decision* d) const override {
     // (After a 3D view inside a known room neither A nor EP changed: nothing new to find.)
+    // The pass reads the whole grid: while rooms still wait for their 3D phase, it runs
+    // again only once EP has grown by a room's least area since it last ran. A room it
+    // would find sooner is found, at the latest, when no room is left waiting, so the
+    // exploration never ends without a pass over its final map.
     const double area_m2 = s->ep.AreaM2();
-    if (s->walls.revision() != s->final_walls_revision ||
-        std::abs(area_m2 - s->final_area_m2) >= 0.01) {
+    const bool changed = s->walls.revision() != s->final_walls_revision ||
+                         std::abs(area_m2 - s->final_area_m2) >= 0.01;
+    bool rooms_waiting = false;
+    if (st.options.explore.rooms_in_3d)
+      for (std::size_t r = 0; r < s->rooms.size() && !rooms_waiting; ++r)
+        rooms_waiting = s->progress[r].status == RoomProgress::Status::kPending &&
+                        s->progress[r].entry_attempts < st.options.room_entry.max_attempts;
+    if (changed && (!rooms_waiting ||
+                    area_m2 - s->final_area_m2 >= st.grid_room_detector.MinAreaM2())) {
       s->final_walls_revision = s->walls.revision();
       s->final_area_m2 = area_m2;
       for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))

@@ -125,9 +125,10 @@ class GridRoomDetector {
   // that the regions left out, because each region it lay in was mostly a known room.
   std::vector<Room> LeftoverRooms(const OccupancyGrid& grid, const std::vector<Room>& known) const;
 
+  double MinAreaM2() const;   // the least area of a room: min_area_m2, or A_min when it is 0
+
  private:
   double DoorWidthM() const;  // door_width_m, or λ when it is 0
-  double MinAreaM2() const;   // min_area_m2, or A_min when it is 0
   GridRoomsOptions options_;
   RoomsOptions rooms_;
 };

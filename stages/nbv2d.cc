@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 namespace roomex {
 namespace {
@@ -93,6 +94,20 @@ struct Nbv2d::Context {
   double k1 = 0.0, k2 = 0.0;
 };
 
+const std::vector<Nbv2d::WindowCell>& Nbv2d::WindowCells(double resolution_m) const {
+  if (window_resolution_m_ == resolution_m) return window_;
+  const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / resolution_m));
+  window_.clear();
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx)
+      window_.push_back({dx, dy, static_cast<int>(window_.size()), std::hypot(dx, dy)});
+  // By distance from the centre cell; among equals, in row order (stable).
+  std::stable_sort(window_.begin(), window_.end(),
+                   [](const WindowCell& a, const WindowCell& b) { return a.d_cells < b.d_cells; });
+  window_resolution_m_ = resolution_m;
+  return window_;
+}
+
 Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   const OccupancyGrid& grid = ctx.grid;
   const Segment2& e = ctx.jump_edges[j].seg;
@@ -150,39 +165,48 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         nearest_scan_m = std::min(nearest_scan_m, PointSegmentDistance(v, e));
       peek_within_m = nearest_scan_m - options_.peek_gain_m;
     }
-    std::vector<std::pair<double, Vec2>> peeks;
-    const int r = static_cast<int>(std::ceil(options_.fallback_radius_m / grid.resolution_m()));
+    // (to_edge, the cell's place in row order, the spot): the doorway stand-ins.
+    std::vector<std::tuple<double, int, Vec2>> peeks;
     const CellIndex s = grid.ToCell(spot);
+    // The cell nearest to the spot that passes (ties in row order). The window's cells
+    // come nearest to the spot's cell first, so the search ends once no cell left can be
+    // nearer than the best (the spot lies within half a diagonal of its cell's centre);
+    // it covers the whole window only when no cell passes.
+    const double res = grid.resolution_m();
     double best = std::numeric_limits<double>::infinity();
-    for (int dy = -r; dy <= r; ++dy)
-      for (int dx = -r; dx <= r; ++dx) {
-        const CellIndex n{s.ix + dx, s.iy + dy};
-        if (!grid.Traversable(n)) continue;
-        const Vec2 p = grid.ToWorld(n);
-        const double dd = (p - spot).norm();
-        if (dd > options_.fallback_radius_m) continue;
-        if (peek_within_m > 0.0) {
-          const double to_edge = PointSegmentDistance(p, e);
-          if (to_edge < peek_within_m) peeks.emplace_back(to_edge, p);
-        }
-        if (dd >= best) continue;
-        if (ctx.visited.Near(p)) continue;
-        if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
-        bool exact = true;
-        const double path = path_to(p, &exact);
-        if (!std::isfinite(path)) continue;
-        best = dd;
-        c.position_world = p;
-        c.path_m = path;
-        c.path_exact = exact;
-        c.status = Candidate::Status::kOk;
+    int best_order = 0;
+    for (const WindowCell& w : WindowCells(res)) {
+      if ((w.d_cells - M_SQRT1_2) * res > best) break;
+      const CellIndex n{s.ix + w.dx, s.iy + w.dy};
+      if (!grid.Traversable(n)) continue;
+      const Vec2 p = grid.ToWorld(n);
+      const double dd = (p - spot).norm();
+      if (dd > options_.fallback_radius_m) continue;
+      if (peek_within_m > 0.0) {
+        const double to_edge = PointSegmentDistance(p, e);
+        if (to_edge < peek_within_m) peeks.emplace_back(to_edge, w.row_order, p);
       }
+      if (dd > best || (dd == best && w.row_order > best_order)) continue;
+      if (ctx.visited.Near(p)) continue;
+      if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
+      bool exact = true;
+      const double path = path_to(p, &exact);
+      if (!std::isfinite(path)) continue;
+      best = dd;
+      best_order = w.row_order;
+      c.position_world = p;
+      c.path_m = path;
+      c.path_exact = exact;
+      c.status = Candidate::Status::kOk;
+    }
     if (c.status != Candidate::Status::kOk) {
-      // Nearest to the edge first (ties in scan order, which is deterministic); paths
-      // are asked for in that order only.
-      std::stable_sort(peeks.begin(), peeks.end(),
-                       [](const auto& a, const auto& b) { return a.first < b.first; });
-      for (const auto& [to_edge, p] : peeks) {
+      // Nearest to the edge first (ties in row order, which is deterministic); paths are
+      // asked for in that order only.
+      std::sort(peeks.begin(), peeks.end(), [](const auto& a, const auto& b) {
+        return std::get<0>(a) < std::get<0>(b) ||
+               (std::get<0>(a) == std::get<0>(b) && std::get<1>(a) < std::get<1>(b));
+      });
+      for (const auto& [to_edge, order, p] : peeks) {
         if (ctx.visited.Near(p) || ctx.failed.Near(p)) continue;
         bool exact = true;
         const double path = path_to(p, &exact);

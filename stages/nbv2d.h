@@ -101,8 +101,18 @@ class Nbv2d {
   struct Context;
   // The candidate of jump edge j; with exact_only, every path it relies on is exact.
   Candidate Place(const Context& ctx, int j, bool exact_only) const;
+  // The cells of the fallback window (fallback_radius_m around a cell), nearest first,
+  // for a grid of this resolution (computed once, kept).
+  struct WindowCell {
+    int dx, dy;
+    int row_order;   // its place in row order (dy, then dx), for ties
+    double d_cells;  // its distance from the centre cell, in cells
+  };
+  const std::vector<WindowCell>& WindowCells(double resolution_m) const;
   Nbv2dOptions options_;
   double sensor_max_range_m_;
+  mutable std::vector<WindowCell> window_;
+  mutable double window_resolution_m_ = 0.0;
 };
 
 // The fraction of samples just beyond `e` (on its unexplored side) that are unknown.

@@ -306,12 +306,6 @@ void DistanceField::SettleOrProbe(std::size_t idx, double limit_m) const {
 }
 
 double DistanceField::DistanceM(const Vec2& p) const {
-  bool exact = true;
-  return DistanceWithinM(p, std::numeric_limits<double>::infinity(), &exact);
-}
-
-double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
-  *exact = true;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const CellIndex c = grid_->ToCell(p);
   if (!grid_->Inside(c) || !start_ok_) return kInf;
@@ -319,8 +313,19 @@ double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exac
   // No path steps onto a cell it may not enter (only the start may be one).
   if (idx != start_idx_ && !Enterable(c)) return kInf;
   if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
-  SettleOrProbe(idx, within_m);
+  SettleOrProbe(idx, kInf);
   if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
+  return dist_m_[idx];
+}
+
+double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
+  // (A bounded query settles at most within_m: it needs no pocket probe, and answers
+  // cells it cannot reach with the bound, as an unbounded search cut at within_m would.)
+  *exact = true;
+  const CellIndex c = grid_->ToCell(p);
+  if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
+  const std::size_t idx = grid_->Index(c);
+  Settle(idx, within_m);
   if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];
   // Every open cell is at least open_.front() from the start, and so is p.
   *exact = false;

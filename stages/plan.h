@@ -71,21 +71,21 @@ PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& go
 // in its room) does not pay for the whole building. The grid must outlive the field and
 // not change while it is used.
 //
-// A query never settles the whole map to learn that its cell cannot be reached: a cell
-// no path may enter is unreachable at once, and before a query would settle cells beyond
+// DistanceM never settles the whole map to learn that its cell cannot be reached: a cell
+// no path may enter is unreachable at once, and before it would settle cells beyond
 // kPocketProbeM, a flood fill from its cell bounded by kMaxPocketCells tells whether it
 // lies in a pocket (a part of the map cut off from the start, such as the floor behind
 // furniture); what the fill found is remembered per cell, so that every later query in
-// the same part is answered at once.
-// Only a cell in a cut-off part larger than that costs a search of the whole reachable
-// map, and then once per field.
+// the same part is answered at once. Only a cell in a cut-off part larger than that costs
+// a search of the whole reachable map, and then once per field.
 class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
   // The same, settling cells no farther than `within_m` from the start: exact (and
-  // *exact true) when p's distance is at most within_m or p is known unreachable
-  // (infinity); otherwise a lower bound on it, more than within_m (*exact false).
+  // *exact true) when p's distance is at most within_m or the search has run out of
+  // cells (infinity); otherwise a lower bound on it, more than within_m (*exact false),
+  // also for a cell it could not reach (no pocket probe: the cost is bounded already).
   double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
   bool start_ok() const { return start_ok_; }
   std::size_t cells_settled() const { return settled_; }

@@ -291,9 +291,6 @@ TEST(PlanTest, ACutOffPocketIsUnreachableWithoutSearchingTheWholeFloor) {
   const std::size_t settled = df.cells_settled();
   EXPECT_TRUE(std::isinf(df.DistanceM(in_box + Vec2(0.5, 0.5))));
   EXPECT_EQ(df.cells_settled(), settled);
-  bool exact = false;
-  EXPECT_TRUE(std::isinf(df.DistanceWithinM(in_box, 5.0, &exact)));
-  EXPECT_TRUE(exact);
   // A reachable cell far away: the distance of a field never asked about the box.
   const DistanceField fresh(g, {2, 2});
   EXPECT_FLOAT_EQ(df.DistanceM(far), fresh.DistanceM(far));

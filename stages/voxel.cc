@@ -219,7 +219,10 @@ int VoxelModel::Integrate(const Scan& scan, double angular_step_rad) {
     tree.updateNode(k, false, true);
   }
   for (const octomap::OcTreeKey& k : occupied_keys) tree.updateNode(k, true, true);
-  tree.updateInnerOccupancy();
+  // Inner nodes are brought up to date when the tree is read (octree()), not after each
+  // scan: that walks the whole tree, which for a building's model made the export
+  // quadratic in the scans. The snapshot reads leaves, which lazy updates keep exact.
+  inner_stale_ = true;
   ++scans_integrated_;
   // Only the voxels this scan updated can have changed state (updates are lazy, so no
   // node is pruned; a pruned node expanded on the way gives its children its own value):
@@ -304,7 +307,7 @@ void VoxelModel::ClearCylinder(const Vec2& xy, double radius_m, double z_lo_m,
                            k[2] - impl_->key_min[2]);
         if (Inside(v)) state_[Linear(v)] = VoxelState::kEmpty;
       }
-  tree.updateInnerOccupancy();
+  inner_stale_ = true;
 }
 
 void VoxelModel::Resnapshot() {
@@ -358,9 +361,16 @@ std::size_t VoxelModel::MemoryBytes() const {
          best_spacing_m_.size() * (sizeof(std::uint64_t) + sizeof(float) + 2 * sizeof(void*));
 }
 
-const octomap::OcTree& VoxelModel::octree() const { return impl_->tree; }
+const octomap::OcTree& VoxelModel::octree() const {
+  if (inner_stale_) {
+    impl_->tree.updateInnerOccupancy();
+    inner_stale_ = false;
+  }
+  return impl_->tree;
+}
 
 void VoxelModel::OctreeToMaxLikelihoodPruned() {
+  octree();  // inner nodes up to date first
   impl_->tree.toMaxLikelihood();
   impl_->tree.prune();
 }

@@ -118,7 +118,8 @@ class VoxelModel {
   int scans_integrated() const { return scans_integrated_; }
 
   // The occupancy octree behind the model (OctoMap's OcTree, log-odds per voxel), for
-  // exporters (io/formats/octomap_export.h); the type is only forward-declared here.
+  // exporters (io/formats/octomap_export.h); the type is only forward-declared here. Its
+  // inner nodes are brought up to date here (scans update the leaves only).
   const octomap::OcTree& octree() const;
   // The same octree at OctoMap's maximum likelihood (each voxel at its clamping bound)
   // and pruned, in place, for an export that must not copy a building's tree. Only the
@@ -136,6 +137,8 @@ class VoxelModel {
   std::vector<VoxelState> state_;
   std::vector<std::uint8_t> footprint_mask_;
   int scans_integrated_ = 0;
+  // The octree's inner nodes lag its leaves (lazy updates) until octree() is called.
+  mutable bool inner_stale_ = false;
   // Best spacing per surface voxel, by its OctoMap key (so that Grow keeps it).
   std::unordered_map<std::uint64_t, float> best_spacing_m_;
   std::uint64_t KeyOf(const VoxelIndex& v) const;

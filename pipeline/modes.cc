@@ -222,8 +222,18 @@ class RoomsMode : public ModePolicy {
       }
     }
     if (!st.options.explore.rooms_in_3d) return false;
-    for (std::size_t r = 0; r < s->rooms.size(); ++r) {
-      if (s->progress[r].status != RoomProgress::Status::kPending) continue;
+    // The waiting rooms nearest to the robot first (by their boxes; ties by id): the
+    // distance field then settles only as far as the room it sends the robot to, and the
+    // robot does not cross the building for one room while another waits next to it.
+    std::vector<std::pair<double, std::size_t>> waiting;
+    for (std::size_t r = 0; r < s->rooms.size(); ++r)
+      if (s->progress[r].status == RoomProgress::Status::kPending)
+        waiting.emplace_back(s->rooms[r].bbox.isEmpty()
+                                 ? 0.0
+                                 : s->rooms[r].bbox.exteriorDistance(s->robot_xy),
+                             r);
+    std::sort(waiting.begin(), waiting.end());
+    for (const auto& [box_distance_m, r] : waiting) {
       const bool tried_enough =
           s->progress[r].entry_attempts >= st.options.room_entry.max_attempts;
       const std::optional<Vec2> spot =

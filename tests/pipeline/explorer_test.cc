@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 
+#include "pipeline/modes.h"
 #include "tests/stages/synthetic.h"
 
 namespace roomex {
@@ -304,6 +305,46 @@ TEST(ExploreOptionsTest, ByDefaultTheScanLimitGrowsWithTheExploredArea) {
   EXPECT_EQ(o.ScanLimit(7000.0), 50);
   o.max_scans = -1;
   EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+// With no frontier left, rooms mode sends the robot into a room still waiting for its 3D
+// phase: the one nearest to the robot, not the first found. Two rooms wait at the two
+// ends of a 30 m hall; the robot stands at its west end, next to the room found second.
+TEST(RoomsModeTest, TheWaitingRoomNearestToTheRobotIsEnteredFirst) {
+  const PipelineOptions o;
+  ExplorerState s(o, ScanStore());
+  s.grid.MarkExplored({{{0, 0}, {30, 0}, {30, 6}, {0, 6}}});
+  s.grid.UpdateTraversable();
+  auto room_at = [](int id, double x0) {
+    Room r;
+    r.id = id;
+    r.polygon = {{x0, 0.5}, {x0 + 4, 0.5}, {x0 + 4, 5.5}, {x0, 5.5}};
+    r.area_m2 = 20.0;
+    for (const Vec2& v : r.polygon) r.bbox.extend(v);
+    r.cuboid = Eigen::AlignedBox3d(Eigen::Vector3d(x0, 0.5, 0), Eigen::Vector3d(x0 + 4, 5.5, 2.5));
+    return r;
+  };
+  s.rooms = {room_at(0, 25.0), room_at(1, 1.0)};
+  s.progress.resize(2);  // both waiting (pending)
+  s.rooms_grown = s.rooms.size();
+  // Nothing changed since the last final pass: it does not run.
+  s.final_walls_revision = s.walls.revision();
+  s.final_area_m2 = s.ep.AreaM2();
+  s.robot_xy = Vec2(0.8, 3.0);
+  const Vectorize vectorize(o.vectorize);
+  const RoomDetector rooms(o.rooms);
+  const GridRoomDetector grid_rooms(o.grid_rooms, o.rooms);
+  const Nbv3d nbv3d(o.nbv3d, o.sensor, o.body);
+  const RoomEntry entry(o.room_entry);
+  const ModeStages stages{o, vectorize, rooms, grid_rooms, nbv3d, entry};
+  const DistanceField distances(s.grid, s.robot_xy, o.plan);
+  Decision d;
+  ASSERT_TRUE(MakeModePolicy(ExploreMode::kRooms)->DecideWithoutFrontier(stages, distances, &s, &d));
+  EXPECT_EQ(d.kind, Decision::Kind::kGoal);
+  EXPECT_NE(d.note.find("entering room 1 "), std::string::npos) << d.note;
+  EXPECT_TRUE(s.rooms[1].bbox.contains(d.goal.xy())) << d.goal.xy().transpose();
+  EXPECT_EQ(s.progress[1].entry_attempts, 1);
+  EXPECT_EQ(s.progress[0].entry_attempts, 0);
 }
 
 }  // namespace

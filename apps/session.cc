@@ -270,8 +270,8 @@ void Session::WriteRoomsFigure() {
   fig.rooms = e.rooms();
   fig.scan_positions = scan_positions_;
   rooms_figure_at_ = std::chrono::steady_clock::now();
-  rooms_figure_stale_ = false;
   io::WriteExplorationSvg(folder_->FigurePath("rooms.svg"), fig);
+  rooms_figure_stale_ = false;  // (a failed write is tried again by Finish)
 }
 
 std::string Session::ProgressLine(const Decision& d, int max_scans, double move_m,

@@ -183,9 +183,9 @@ class RoomsMode : public ModePolicy {
                              ExplorerState* s, Decision* d) const override {
     // (After a 3D view inside a known room neither A nor EP changed: nothing new to find.)
     // The pass reads the whole grid: while rooms still wait for their 3D phase, it runs
-    // again only once EP has grown by a room's least area since it last ran. A room it
-    // would find sooner is found, at the latest, when no room is left waiting, so the
-    // exploration never ends without a pass over its final map.
+    // again only once EP has changed by a room's least area since it last ran. A room it
+    // would find sooner is found once no room is left waiting, so the exploration never
+    // ends without a pass over its final map.
     const double area_m2 = s->ep.AreaM2();
     const bool changed = s->walls.revision() != s->final_walls_revision ||
                          std::abs(area_m2 - s->final_area_m2) >= 0.01;
@@ -194,20 +194,36 @@ class RoomsMode : public ModePolicy {
       for (std::size_t r = 0; r < s->rooms.size() && !rooms_waiting; ++r)
         rooms_waiting = s->progress[r].status == RoomProgress::Status::kPending &&
                         s->progress[r].entry_attempts < st.options.room_entry.max_attempts;
-    if (changed && (!rooms_waiting ||
-                    area_m2 - s->final_area_m2 >= st.grid_room_detector.MinAreaM2())) {
-      s->final_walls_revision = s->walls.revision();
-      s->final_area_m2 = area_m2;
-      for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
-        Add(std::move(r), d->scan_id, s, &d->new_rooms);
-      // Then the stretches of explored space those regions left out (each was mostly a
-      // known room's) that are a room's size and a door's width.
-      for (Room& r : st.grid_room_detector.LeftoverRooms(s->grid, s->rooms))
-        Add(std::move(r), d->scan_id, s, &d->new_rooms);
-    }
-    // The map is complete: each room not grown yet takes in the furniture inside it
-    // (online, its neighbours' unexplored space could not be told from furniture, and a
-    // grown room would change what Algorithm 1 closes next).
+    const bool deferred = changed && rooms_waiting &&
+                          std::abs(area_m2 - s->final_area_m2) < st.grid_room_detector.MinAreaM2();
+    if (changed && !deferred) FinalPass(st, s, d);
+    GrowNewRooms(st, s, d);
+    if (!st.options.explore.rooms_in_3d) return false;
+    if (EnterNearestWaitingRoom(st, distances, s, d)) return true;
+    // No waiting room could be entered after all: the deferred pass runs now.
+    if (!deferred) return false;
+    FinalPass(st, s, d);
+    GrowNewRooms(st, s, d);
+    return EnterNearestWaitingRoom(st, distances, s, d);
+  }
+
+ private:
+  // The final pass over the whole grid: every explored region not yet in a room, and
+  // then the room-sized stretches those regions left out, become rooms.
+  void FinalPass(const ModeStages& st, ExplorerState* s, Decision* d) const {
+    s->final_walls_revision = s->walls.revision();
+    s->final_area_m2 = s->ep.AreaM2();
+    for (Room& r : st.grid_room_detector.Run(s->grid, s->rooms, /*closed_only=*/false))
+      Add(std::move(r), d->scan_id, s, &d->new_rooms);
+    // Then the stretches of explored space those regions left out (each was mostly a
+    // known room's) that are a room's size and a door's width.
+    for (Room& r : st.grid_room_detector.LeftoverRooms(s->grid, s->rooms))
+      Add(std::move(r), d->scan_id, s, &d->new_rooms);
+  }
+  // The map is complete: each room not grown yet takes in the furniture inside it
+  // (online, its neighbours' unexplored space could not be told from furniture, and a
+  // grown room would change what Algorithm 1 closes next).
+  void GrowNewRooms(const ModeStages& st, ExplorerState* s, Decision* d) const {
     for (; s->rooms_grown < s->rooms.size(); ++s->rooms_grown) {
       Room& room = s->rooms[s->rooms_grown];
       std::vector<Room> others = s->rooms;
@@ -221,7 +237,11 @@ class RoomsMode : public ModePolicy {
         d->note += grew;
       }
     }
-    if (!st.options.explore.rooms_in_3d) return false;
+  }
+  // Sends the robot into the waiting room nearest to it; rooms it cannot enter are
+  // closed as such. False when no room is left to enter.
+  bool EnterNearestWaitingRoom(const ModeStages& st, const DistanceField& distances,
+                               ExplorerState* s, Decision* d) const {
     // The waiting rooms nearest to the robot first (by their boxes; ties by id): the
     // distance field then settles only as far as the room it sends the robot to, and the
     // robot does not cross the building for one room while another waits next to it.
@@ -254,8 +274,6 @@ class RoomsMode : public ModePolicy {
     }
     return false;
   }
-
- private:
   static void Add(Room room, int scan_id, ExplorerState* s, std::vector<Room>* found) {
     room.id = static_cast<int>(s->rooms.size());
     room.detected_at_scan = scan_id;

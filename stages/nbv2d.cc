@@ -176,7 +176,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
     double best = std::numeric_limits<double>::infinity();
     int best_order = 0;
     for (const WindowCell& w : WindowCells(res)) {
-      if ((w.d_cells - M_SQRT1_2) * res > best) break;
+      if ((w.d_cells - M_SQRT1_2) * res > best + 1e-9) break;  // (slack: a corner tie)
       const CellIndex n{s.ix + w.dx, s.iy + w.dy};
       if (!grid.Traversable(n)) continue;
       const Vec2 p = grid.ToWorld(n);

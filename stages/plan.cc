@@ -311,11 +311,17 @@ double DistanceField::DistanceM(const Vec2& p) const {
   if (!grid_->Inside(c) || !start_ok_) return kInf;
   const std::size_t idx = grid_->Index(c);
   // No path steps onto a cell it may not enter (only the start may be one).
-  if (idx != start_idx_ && !Enterable(c)) return kInf;
-  if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
+  if (idx != start_idx_ && !Enterable(c)) return Unreachable();
+  if (!probe_.empty() && probe_[idx] == kPocket) return Unreachable();
   SettleOrProbe(idx, kInf);
-  if (!probe_.empty() && probe_[idx] == kPocket) return kInf;
+  if (!probe_.empty() && probe_[idx] == kPocket) return Unreachable();
+  if (std::isinf(dist_m_[idx])) answered_unreachable_ = true;
   return dist_m_[idx];
+}
+
+double DistanceField::Unreachable() const {
+  answered_unreachable_ = true;
+  return std::numeric_limits<double>::infinity();
 }
 
 double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exact) const {
@@ -324,6 +330,9 @@ double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exac
   *exact = true;
   const CellIndex c = grid_->ToCell(p);
   if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
+  // Once DistanceM has answered a cell unreachable, a search without the shortcuts would
+  // have settled every reachable cell: every answer is exact from then on, as it was.
+  if (answered_unreachable_) return DistanceM(p);
   const std::size_t idx = grid_->Index(c);
   Settle(idx, within_m);
   if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];

@@ -86,6 +86,8 @@ class DistanceField {
   // *exact true) when p's distance is at most within_m or the search has run out of
   // cells (infinity); otherwise a lower bound on it, more than within_m (*exact false),
   // also for a cell it could not reach (no pocket probe: the cost is bounded already).
+  // After DistanceM has answered some cell unreachable, every answer is exact (a search
+  // to that answer without the shortcuts would have settled every reachable cell).
   double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
   bool start_ok() const { return start_ok_; }
   std::size_t cells_settled() const { return settled_; }
@@ -106,6 +108,8 @@ class DistanceField {
   void SettleOrProbe(std::size_t idx, double limit_m) const;
   // Settles cells until cell idx is final or the nearest open cell is beyond limit_m.
   void Settle(std::size_t idx, double limit_m) const;
+  // Infinity, noting that DistanceM has answered a cell inside the grid unreachable.
+  double Unreachable() const;
   const OccupancyGrid* grid_;
   PlanOptions options_;
   double squeeze_clearance_m_ = 0.0;
@@ -116,6 +120,9 @@ class DistanceField {
   enum : std::uint8_t { kUnprobed = 0, kFlooding, kNotPocket, kPocket };
   mutable std::vector<std::uint8_t> probe_;
   mutable std::size_t pocket_cells_ = 0;
+  // DistanceM answered a cell inside the grid unreachable: before the shortcuts that
+  // settled the whole map, so later bounded queries answer exactly (DistanceWithinM).
+  mutable bool answered_unreachable_ = false;
   std::size_t start_idx_ = 0;
   bool start_ok_ = false;
 };

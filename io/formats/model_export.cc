@@ -41,6 +41,8 @@ void WriteDenseModel(const DenseModel& dense, const std::string& ply_path,
         ply.write(reinterpret_cast<const char*>(xyz.data()), bytes);
         pcd.write(reinterpret_cast<const char*>(xyz.data()), bytes);
       });
+      // The PLY's body must be written in full before the PCD commits.
+      if (!ply.flush()) throw std::runtime_error(ply_path + ": write failed");
     });
   });
 }

@@ -307,15 +307,17 @@ TEST(ExploreOptionsTest, ByDefaultTheScanLimitGrowsWithTheExploredArea) {
   EXPECT_THROW(o.Validate(), std::invalid_argument);
 }
 
-// With no frontier left, rooms mode sends the robot into a room still waiting for its 3D
-// phase: the one nearest to the robot, not the first found. Two rooms wait at the two
-// ends of a 30 m hall; the robot stands at its west end, next to the room found second.
-TEST(RoomsModeTest, TheWaitingRoomNearestToTheRobotIsEnteredFirst) {
-  const PipelineOptions o;
-  ExplorerState s(o, ScanStore());
-  s.grid.MarkExplored({{{0, 0}, {30, 0}, {30, 6}, {0, 6}}});
-  s.grid.UpdateTraversable();
-  auto room_at = [](int id, double x0) {
+// Rooms mode's decision with no frontier left, on a 30 x 6 m explored hall with the given
+// known rooms (all waiting for their 3D phase, already grown) and the robot at (0.8, 3).
+struct NoFrontierCase {
+  PipelineOptions o;
+  ExplorerState s{o, ScanStore()};
+  NoFrontierCase() {
+    s.grid.MarkExplored({{{0, 0}, {30, 0}, {30, 6}, {0, 6}}});
+    s.grid.UpdateTraversable();
+    s.robot_xy = Vec2(0.8, 3.0);
+  }
+  static Room RoomAt(int id, double x0) {
     Room r;
     r.id = id;
     r.polygon = {{x0, 0.5}, {x0 + 4, 0.5}, {x0 + 4, 5.5}, {x0, 5.5}};
@@ -323,28 +325,53 @@ TEST(RoomsModeTest, TheWaitingRoomNearestToTheRobotIsEnteredFirst) {
     for (const Vec2& v : r.polygon) r.bbox.extend(v);
     r.cuboid = Eigen::AlignedBox3d(Eigen::Vector3d(x0, 0.5, 0), Eigen::Vector3d(x0 + 4, 5.5, 2.5));
     return r;
-  };
-  s.rooms = {room_at(0, 25.0), room_at(1, 1.0)};
-  s.progress.resize(2);  // both waiting (pending)
-  s.rooms_grown = s.rooms.size();
+  }
+  bool Decide(Decision* d) {
+    s.progress.resize(s.rooms.size());  // the new ones waiting (pending)
+    s.rooms_grown = s.rooms.size();
+    const Vectorize vectorize(o.vectorize);
+    const RoomDetector rooms(o.rooms);
+    const GridRoomDetector grid_rooms(o.grid_rooms, o.rooms);
+    const Nbv3d nbv3d(o.nbv3d, o.sensor, o.body);
+    const RoomEntry entry(o.room_entry);
+    const ModeStages stages{o, vectorize, rooms, grid_rooms, nbv3d, entry};
+    const DistanceField distances(s.grid, s.robot_xy, o.plan);
+    return MakeModePolicy(ExploreMode::kRooms)->DecideWithoutFrontier(stages, distances, &s, d);
+  }
+};
+
+// With no frontier left, rooms mode sends the robot into a room still waiting for its 3D
+// phase: the one nearest to the robot, not the first found. Two rooms wait at the two
+// ends of a 30 m hall; the robot stands at its west end, next to the room found second.
+TEST(RoomsModeTest, TheWaitingRoomNearestToTheRobotIsEnteredFirst) {
+  NoFrontierCase c;
+  c.s.rooms = {NoFrontierCase::RoomAt(0, 25.0), NoFrontierCase::RoomAt(1, 1.0)};
   // Nothing changed since the last final pass: it does not run.
-  s.final_walls_revision = s.walls.revision();
-  s.final_area_m2 = s.ep.AreaM2();
-  s.robot_xy = Vec2(0.8, 3.0);
-  const Vectorize vectorize(o.vectorize);
-  const RoomDetector rooms(o.rooms);
-  const GridRoomDetector grid_rooms(o.grid_rooms, o.rooms);
-  const Nbv3d nbv3d(o.nbv3d, o.sensor, o.body);
-  const RoomEntry entry(o.room_entry);
-  const ModeStages stages{o, vectorize, rooms, grid_rooms, nbv3d, entry};
-  const DistanceField distances(s.grid, s.robot_xy, o.plan);
+  c.s.final_walls_revision = c.s.walls.revision();
+  c.s.final_area_m2 = c.s.ep.AreaM2();
   Decision d;
-  ASSERT_TRUE(MakeModePolicy(ExploreMode::kRooms)->DecideWithoutFrontier(stages, distances, &s, &d));
+  ASSERT_TRUE(c.Decide(&d));
   EXPECT_EQ(d.kind, Decision::Kind::kGoal);
   EXPECT_NE(d.note.find("entering room 1 "), std::string::npos) << d.note;
-  EXPECT_TRUE(s.rooms[1].bbox.contains(d.goal.xy())) << d.goal.xy().transpose();
-  EXPECT_EQ(s.progress[1].entry_attempts, 1);
-  EXPECT_EQ(s.progress[0].entry_attempts, 0);
+  EXPECT_TRUE(c.s.rooms[1].bbox.contains(d.goal.xy())) << d.goal.xy().transpose();
+  EXPECT_EQ(c.s.progress[1].entry_attempts, 1);
+  EXPECT_EQ(c.s.progress[0].entry_attempts, 0);
+}
+
+// While a room waits, the final pass is deferred (EP barely changed since it last ran).
+// When that room turns out not to be enterable, the deferred pass runs at once: the hall
+// it finds becomes a room and is entered, rather than the exploration ending without it.
+TEST(RoomsModeTest, ADeferredFinalPassRunsWhenNoWaitingRoomCanBeEntered) {
+  NoFrontierCase c;
+  c.s.rooms = {NoFrontierCase::RoomAt(0, 40.0)};  // beyond the map: no spot to enter
+  c.s.final_walls_revision = c.s.walls.revision() + 1;  // A changed since the last pass
+  c.s.final_area_m2 = c.s.ep.AreaM2();                  // EP did not
+  Decision d;
+  ASSERT_TRUE(c.Decide(&d)) << d.note;
+  EXPECT_EQ(c.s.progress[0].status, RoomProgress::Status::kUnreachable);
+  ASSERT_GE(c.s.rooms.size(), 2u) << "the pass found the hall";
+  EXPECT_FALSE(d.new_rooms.empty());
+  EXPECT_NE(d.note.find("entering room 1 "), std::string::npos) << d.note;
 }
 
 }  // namespace

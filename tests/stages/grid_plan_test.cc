@@ -291,8 +291,12 @@ TEST(PlanTest, ACutOffPocketIsUnreachableWithoutSearchingTheWholeFloor) {
   const std::size_t settled = df.cells_settled();
   EXPECT_TRUE(std::isinf(df.DistanceM(in_box + Vec2(0.5, 0.5))));
   EXPECT_EQ(df.cells_settled(), settled);
-  // A reachable cell far away: the distance of a field never asked about the box.
+  // A reachable cell far away: the distance of a field never asked about the box. A
+  // bounded query is exact too, as it was when an unreachable answer settled the floor.
   const DistanceField fresh(g, {2, 2});
+  bool exact = false;
+  EXPECT_FLOAT_EQ(df.DistanceWithinM(far, 5.0, &exact), fresh.DistanceM(far));
+  EXPECT_TRUE(exact);
   EXPECT_FLOAT_EQ(df.DistanceM(far), fresh.DistanceM(far));
   EXPECT_NEAR(df.DistanceM(far), 28.0 + (M_SQRT2 - 1.0) * 3.0, 0.2);  // 8-connected
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "stages/places.h"
 #include "stages/ring.h"
 
 namespace roomex {
@@ -27,15 +28,14 @@ std::optional<Vec2> RoomEntry::Run(const Room& room, const OccupancyGrid& grid,
   const Ring2& ring = room.polygon;
   const Eigen::AlignedBox3d& box = room.cuboid;
   const double step = options_.step_cells * grid.resolution_m();
+  const NearPlaces spent(unreachable, options_.spent_radius_m);
   double best_score = -1.0;
   Vec2 best_xy = Vec2::Zero();
   for (double y = box.min().y(); y <= box.max().y(); y += step)
     for (double x = box.min().x(); x <= box.max().x(); x += step) {
       const Vec2 p(x, y);
       if (!PointInRing(ring, p) || !std::isfinite(distances.DistanceM(p))) continue;
-      bool spent = false;
-      for (const Vec2& u : unreachable) spent |= (u - p).norm() < options_.spent_radius_m;
-      if (spent) continue;
+      if (spent.Near(p)) continue;
       const double clearance = grid.DistanceToObstacleM(grid.ToCell(p));
       const double score = clearance - options_.path_weight * distances.DistanceM(p);
       if (score > best_score) best_score = score, best_xy = p;

@@ -162,6 +162,15 @@ void VoxelModel::Grow(const Eigen::AlignedBox3d& bounds_world) {
   if (changed) Resnapshot();
 }
 
+namespace {
+// A voxel's state in the octree: unseen where no node holds it.
+VoxelState StateAt(const octomap::OcTree& tree, const octomap::OcTreeKey& k) {
+  const octomap::OcTreeNode* n = tree.search(k);
+  if (n == nullptr) return VoxelState::kUnseen;
+  return tree.isNodeOccupied(n) ? VoxelState::kOccupied : VoxelState::kEmpty;
+}
+}  // namespace
+
 int VoxelModel::Integrate(const Scan& scan, double angular_step_rad) {
   if (!scan.points_sensor) return 0;
   octomap::OcTree& tree = impl_->tree;
@@ -232,10 +241,7 @@ int VoxelModel::Integrate(const Scan& scan, double angular_step_rad) {
     const VoxelIndex v(k[0] - impl_->key_min[0], k[1] - impl_->key_min[1],
                        k[2] - impl_->key_min[2]);
     if (!Inside(v)) return;
-    const octomap::OcTreeNode* n = tree.search(k);
-    state_[Linear(v)] = n == nullptr                ? VoxelState::kUnseen
-                        : tree.isNodeOccupied(n) ? VoxelState::kOccupied
-                                                 : VoxelState::kEmpty;
+    state_[Linear(v)] = StateAt(tree, k);
   };
   for (const octomap::OcTreeKey& k : free_keys) refresh(k);
   for (const octomap::OcTreeKey& k : occupied_keys) refresh(k);
@@ -323,10 +329,7 @@ void VoxelModel::Resnapshot() {
         k[0] = static_cast<octomap::key_type>(impl_->key_min[0] + x);
         k[1] = static_cast<octomap::key_type>(impl_->key_min[1] + y);
         k[2] = static_cast<octomap::key_type>(impl_->key_min[2] + z);
-        const octomap::OcTreeNode* n = tree.search(k);
-        if (n == nullptr) continue;
-        state_[Linear({x, y, z})] =
-            tree.isNodeOccupied(n) ? VoxelState::kOccupied : VoxelState::kEmpty;
+        state_[Linear({x, y, z})] = StateAt(tree, k);
       }
   // The footprint's columns depend on the cuboid only, not on what was seen.
   if (dims_ == old_dims && !footprint_mask_.empty()) return;

@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -112,10 +113,19 @@ void SetPolygon(const Ring2& ring, double area_m2, Room* room) {
   room->cuboid.max().head<2>() = room->bbox.max();
 }
 
-// Union-find over cell indices, with each set's highest clearance and size.
+// Union-find over basins (one per clearance peak), with each set's highest clearance,
+// size and seed: the peak cell it grew from. Kept per basin, not per cell, so that the
+// watershed of a whole building's grid holds three numbers per cell, not six.
 struct Basins {
-  std::vector<int> parent, size;
+  std::vector<int> parent, size, seed;
   std::vector<float> peak;
+  int Add(int cell, float clearance) {
+    parent.push_back(static_cast<int>(parent.size()));
+    size.push_back(1);
+    seed.push_back(cell);
+    peak.push_back(clearance);
+    return parent.back();
+  }
   int Find(int i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
@@ -154,7 +164,12 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   for (int i = 0; i < n; ++i)
     if (free_mask(i / w, i % w)) order[start[key(i)]++] = i;
 
-  Basins b{std::vector<int>(n, -1), std::vector<int>(n, 0), std::vector<float>(n, 0.0f)};
+  // During the flood, labels holds each flooded cell's basin (-1 before); at the end,
+  // its region's label.
+  labels->create(h, w);
+  labels->setTo(-1);
+  cv::Mat1i& basin = *labels;
+  Basins b;
   auto is_room = [&](float peak, float saddle) {
     return peak > door_half_cells &&
            (saddle <= door_half_cells || (prominence_cells > 0 && peak - saddle >= prominence_cells));
@@ -175,16 +190,13 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
     for (int k = 0; k < 4; ++k) {
       const int nx = x + dx[k], ny = y + dy[k];
       if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-      const int j = ny * w + nx;
-      if (b.parent[j] < 0) continue;
-      const int r = b.Find(j);
+      if (basin(ny, nx) < 0) continue;
+      const int r = b.Find(basin(ny, nx));
       if (std::find(roots, roots + k_roots, r) == roots + k_roots) roots[k_roots++] = r;
       if (dist(ny, nx) > main_d) main_d = dist(ny, nx), main = r;
     }
     if (k_roots == 0) {  // a new peak
-      b.parent[i] = i;
-      b.size[i] = 1;
-      b.peak[i] = d;
+      basin(y, x) = b.Add(i, d);
       continue;
     }
     // Basins meeting here: the lower peak of each pair decides whether they are two rooms.
@@ -193,33 +205,36 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
                                (d > door_half_cells && corridor_like(roots[k], d) &&
                                 corridor_like(main, d))))
         b.Merge(roots[k], main);
-    b.parent[i] = main;
+    basin(y, x) = main;
     ++b.size[main];
   }
 
   // Small basins join the neighbour they share the longest border with (smallest first,
-  // until none is left or a basin has no neighbour).
+  // until none is left or a basin has no neighbour). Ties go to the basin whose seed
+  // comes first in the grid.
+  const auto by_seed = [&b](int p, int q) { return b.seed[p] < b.seed[q]; };
+  using BySeed = std::map<int, int, decltype(by_seed)>;
   for (bool changed = true; changed;) {
     changed = false;
-    std::map<int, std::map<int, int>> border;  // small root -> neighbour root -> cells
+    std::map<int, BySeed, decltype(by_seed)> border(by_seed);  // small root -> neighbour root -> cells
     for (int i : order) {
-      const int r = b.Find(i);
-      if (b.size[r] >= min_cells) continue;
       const int x = i % w, y = i / w;
+      const int r = b.Find(basin(y, x));
+      if (b.size[r] >= min_cells) continue;
       for (int k = 0; k < 4; ++k) {
         const int nx = x + dx[k], ny = y + dy[k];
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h || b.parent[ny * w + nx] < 0) continue;
-        const int q = b.Find(ny * w + nx);
-        if (q != r) ++border[r][q];
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h || basin(ny, nx) < 0) continue;
+        const int q = b.Find(basin(ny, nx));
+        if (q != r) ++border.try_emplace(r, by_seed).first->second[q];
       }
     }
-    std::vector<std::pair<int, int>> small;  // (size, root)
-    for (const auto& [r, nbrs] : border) small.emplace_back(b.size[r], r);
+    std::vector<std::array<int, 3>> small;  // (size, seed, root)
+    for (const auto& [r, nbrs] : border) small.push_back({b.size[r], b.seed[r], r});
     std::sort(small.begin(), small.end());
-    for (const auto& [sz, r] : small) {
+    for (const auto& [sz, sd, r] : small) {
       if (b.Find(r) != r || b.size[r] >= min_cells) continue;
       int best = -1, best_len = 0;
-      for (const auto& [q, len] : border[r])
+      for (const auto& [q, len] : border.at(r))
         if (len > best_len && b.Find(q) != r) best = b.Find(q), best_len = len;
       if (best < 0) continue;
       b.Merge(r, best);
@@ -227,15 +242,15 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
     }
   }
 
-  labels->create(h, w);
-  labels->setTo(0);
   int next = 1;
-  std::vector<int> label_of(n, 0);  // root -> label
+  std::vector<int> label_of(b.parent.size(), 0);  // root -> label
   for (int i : order) {
-    int& l = label_of[b.Find(i)];
+    int& cell = basin(i / w, i % w);
+    int& l = label_of[b.Find(cell)];
     if (l == 0) l = next++;
-    (*labels)(i / w, i % w) = l;
+    cell = l;
   }
+  labels->setTo(0, *labels < 0);  // cells that are not free
   return next;
 }
 

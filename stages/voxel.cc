@@ -378,4 +378,11 @@ void VoxelModel::OctreeToMaxLikelihoodPruned() {
   impl_->tree.prune();
 }
 
+void VoxelModel::PruneOctree() {
+  octree();  // inner nodes up to date: a collapsed block takes its leaves' value
+  impl_->tree.prune();
+}
+
+std::size_t VoxelModel::octree_nodes() const { return impl_->tree.size(); }
+
 }  // namespace roomex

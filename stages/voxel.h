@@ -125,6 +125,12 @@ class VoxelModel {
   // and pruned, in place, for an export that must not copy a building's tree. Only the
   // octree changes: the dense snapshot (State, and all planning) stays as it was.
   void OctreeToMaxLikelihoodPruned();
+  // Collapses each block of 8 alike voxels of the octree into one node (OctoMap's
+  // prune): every voxel keeps its value, and a later scan that updates one expands its
+  // block again. For a model of a whole building built from many scans, so that the
+  // settled free air and unseen space do not hold a node per voxel.
+  void PruneOctree();
+  std::size_t octree_nodes() const;  // nodes in the octree now (O(1))
 
  private:
   struct Impl;

@@ -1,5 +1,6 @@
 #include "io/formats/model_export.h"
 
+#include <algorithm>
 #include <ostream>
 #include <stdexcept>
 #include <vector>
@@ -52,7 +53,17 @@ BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOpti
                                          const std::string& ot_path,
                                          const std::string& bt_path) {
   VoxelModel model(voxel, bounds_world, {}, /*clip=*/true);
-  for (int i = 0; i < scans.size(); ++i) model.Integrate(scans.Get(i));
+  // Collapsed whenever the tree has doubled since the last prune: the free air and the
+  // unseen space of the rooms done settle, and the tree then holds about what the last
+  // scans left unsettled, not a node per voxel of the building.
+  std::size_t pruned_nodes = 0;
+  for (int i = 0; i < scans.size(); ++i) {
+    model.Integrate(scans.Get(i));
+    if (model.octree_nodes() > std::max<std::size_t>(2 * pruned_nodes, 1 << 20)) {
+      model.PruneOctree();
+      pruned_nodes = model.octree_nodes();
+    }
+  }
   BuildingModelInfo info;
   info.dims = model.dims();
   info.counts = model.CountInFootprint();

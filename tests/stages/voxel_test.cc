@@ -114,6 +114,39 @@ TEST(VoxelModelTest, TheSnapshotIsTheOctreesStateInEveryVoxelAfterEveryScan) {
   }
 }
 
+TEST(VoxelModelTest, PruningTheOctreeCollapsesSettledAirAndKeepsEveryVoxelsValue) {
+  test::BoxWorld w = BoxRoom();
+  w.solids.push_back(Eigen::AlignedBox3d(Eigen::Vector3d(1.3, 0.9, 0.0), Eigen::Vector3d(2.5, 1.5, 0.75)));
+  const SensorOptions sensor;
+  VoxelModel kept(VoxelOptions{}, Cuboid(w)), pruned(VoxelOptions{}, Cuboid(w));
+  int id = 0;
+  for (int round = 0; round < 3; ++round)
+    for (const Vec2& xy : {Vec2(0.9, 0.7), Vec2(3.3, 2.4), Vec2(2.1, 2.5), Vec2(3.4, 0.6)}) {
+      const Scan scan = test::BoxWorldScan(w, xy, sensor, id++);
+      kept.Integrate(scan);
+      pruned.Integrate(scan);
+      pruned.PruneOctree();  // scans after a prune expand the blocks they update
+    }
+  EXPECT_LT(pruned.octree_nodes(), kept.octree_nodes() * 0.8)
+      << "air seen by twelve scans is settled at OctoMap's clamping bound";
+  const octomap::OcTree& a = kept.octree();
+  const octomap::OcTree& b = pruned.octree();
+  const Eigen::Vector3i dims = kept.dims();
+  int different = 0, compared = 0;
+  for (int z = 0; z < dims.z(); ++z)
+    for (int y = 0; y < dims.y(); ++y)
+      for (int x = 0; x < dims.x(); ++x) {
+        const Eigen::Vector3d c = kept.Center({x, y, z});
+        const octomap::OcTreeNode* na = a.search(c.x(), c.y(), c.z());
+        const octomap::OcTreeNode* nb = b.search(c.x(), c.y(), c.z());
+        ++compared;
+        different += (na == nullptr) != (nb == nullptr) ||
+                     (na != nullptr && na->getLogOdds() != nb->getLogOdds()) ||
+                     kept.State(x, y, z) != pruned.State(x, y, z);
+      }
+  EXPECT_EQ(different, 0) << "of " << compared << " voxels";
+}
+
 TEST(VoxelModelTest, EachSurfaceVoxelKeepsTheFinestSpacingAScanGaveIt) {
   const test::BoxWorld w = BoxRoom();
   const SensorOptions sensor;

@@ -68,8 +68,11 @@ BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOpti
   info.dims = model.dims();
   info.counts = model.CountInFootprint();
   info.bytes = model.MemoryBytes();
+  // The .bt first: it turns the octree to maximum likelihood and prunes it in place, so
+  // that the colour tree of the .ot (built from the dense snapshot, which stays as it
+  // was) is not held beside the full log-odds tree of the building.
+  WriteBinaryTreeInPlace(bt_path, &model);
   WriteColorTree(ot_path, model);
-  WriteBinaryTreeInPlace(bt_path, &model);  // the model is not used after this
   return info;
 }
 

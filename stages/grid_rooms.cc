@@ -151,24 +151,27 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
               float prominence_cells, double corridor_elongation, int min_cells,
               cv::Mat1i* labels) {
   const int w = dist.cols, h = dist.rows, n = w * h;
+  CV_Assert(dist.isContinuous() && free_mask.isContinuous() && free_mask.size() == dist.size());
+  const float* clearance = dist.ptr<float>(0);  // by cell index y * w + x
+  const unsigned char* is_free = free_mask.ptr<unsigned char>(0);
   // Cells by clearance, highest first (a counting sort on quarter cells).
   float max_d = 0.0f;
-  for (int i = 0; i < n; ++i) max_d = std::max(max_d, dist(i / w, i % w));
+  for (int i = 0; i < n; ++i) max_d = std::max(max_d, clearance[i]);
   const int buckets = static_cast<int>(max_d * 4.0f) + 1;
-  auto key = [&](int i) { return buckets - 1 - static_cast<int>(dist(i / w, i % w) * 4.0f); };
+  auto key = [&](int i) { return buckets - 1 - static_cast<int>(clearance[i] * 4.0f); };
   std::vector<int> start(buckets + 1, 0);
   for (int i = 0; i < n; ++i)
-    if (free_mask(i / w, i % w)) ++start[key(i) + 1];
+    if (is_free[i]) ++start[key(i) + 1];
   for (int k = 0; k < buckets; ++k) start[k + 1] += start[k];
   std::vector<int> order(start[buckets]);
   for (int i = 0; i < n; ++i)
-    if (free_mask(i / w, i % w)) order[start[key(i)]++] = i;
+    if (is_free[i]) order[start[key(i)]++] = i;
 
   // During the flood, labels holds each flooded cell's basin (-1 before); at the end,
   // its region's label.
   labels->create(h, w);
   labels->setTo(-1);
-  cv::Mat1i& basin = *labels;
+  int* basin = labels->ptr<int>(0);
   Basins b;
   auto is_room = [&](float peak, float saddle) {
     return peak > door_half_cells &&
@@ -180,23 +183,32 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
     const double width = 2.0 * std::max(1.0f, b.peak[r] - s);
     return corridor_elongation > 0 && b.size[r] >= corridor_elongation * width * width;
   };
-  const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
-  for (int i : order) {
+  // The 4-neighbours of cell i = y * w + x inside the image, in the order +x, -x, +y, -y.
+  auto neighbours = [w, h](int i, int out[4]) {
     const int x = i % w, y = i / w;
-    const float d = dist(y, x);
+    int k = 0;
+    if (x + 1 < w) out[k++] = i + 1;
+    if (x > 0) out[k++] = i - 1;
+    if (y + 1 < h) out[k++] = i + w;
+    if (y > 0) out[k++] = i - w;
+    return k;
+  };
+  for (int i : order) {
+    const float d = clearance[i];
     int roots[4], k_roots = 0;
     int main = -1;  // the basin of the highest flooded neighbour: the cell's own
     float main_d = -1.0f;
-    for (int k = 0; k < 4; ++k) {
-      const int nx = x + dx[k], ny = y + dy[k];
-      if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-      if (basin(ny, nx) < 0) continue;
-      const int r = b.Find(basin(ny, nx));
+    int nb[4];
+    const int n_nb = neighbours(i, nb);
+    for (int k = 0; k < n_nb; ++k) {
+      const int j = nb[k];
+      if (basin[j] < 0) continue;
+      const int r = b.Find(basin[j]);
       if (std::find(roots, roots + k_roots, r) == roots + k_roots) roots[k_roots++] = r;
-      if (dist(ny, nx) > main_d) main_d = dist(ny, nx), main = r;
+      if (clearance[j] > main_d) main_d = clearance[j], main = r;
     }
     if (k_roots == 0) {  // a new peak
-      basin(y, x) = b.Add(i, d);
+      basin[i] = b.Add(i, d);
       continue;
     }
     // Basins meeting here: the lower peak of each pair decides whether they are two rooms.
@@ -205,29 +217,34 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
                                (d > door_half_cells && corridor_like(roots[k], d) &&
                                 corridor_like(main, d))))
         b.Merge(roots[k], main);
-    basin(y, x) = main;
+    basin[i] = main;
     ++b.size[main];
   }
 
   // Small basins join the neighbour they share the longest border with (smallest first,
   // until none is left or a basin has no neighbour). Ties go to the basin whose seed
-  // comes first in the grid.
+  // comes first in the grid. Basins only grow, so each round looks only at the cells
+  // that were in a small basin the round before (in flood order, as all cells were).
   const auto by_seed = [&b](int p, int q) { return b.seed[p] < b.seed[q]; };
   using BySeed = std::map<int, int, decltype(by_seed)>;
+  std::vector<int> small_cells = order;
   for (bool changed = true; changed;) {
     changed = false;
     std::map<int, BySeed, decltype(by_seed)> border(by_seed);  // small root -> neighbour root -> cells
-    for (int i : order) {
-      const int x = i % w, y = i / w;
-      const int r = b.Find(basin(y, x));
+    std::size_t kept = 0;
+    for (const int i : small_cells) {
+      const int r = b.Find(basin[i]);
       if (b.size[r] >= min_cells) continue;
-      for (int k = 0; k < 4; ++k) {
-        const int nx = x + dx[k], ny = y + dy[k];
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h || basin(ny, nx) < 0) continue;
-        const int q = b.Find(basin(ny, nx));
+      small_cells[kept++] = i;
+      int nb[4];
+      const int n_nb = neighbours(i, nb);
+      for (int k = 0; k < n_nb; ++k) {
+        if (basin[nb[k]] < 0) continue;
+        const int q = b.Find(basin[nb[k]]);
         if (q != r) ++border.try_emplace(r, by_seed).first->second[q];
       }
     }
+    small_cells.resize(kept);
     std::vector<std::array<int, 3>> small;  // (size, seed, root)
     for (const auto& [r, nbrs] : border) small.push_back({b.size[r], b.seed[r], r});
     std::sort(small.begin(), small.end());
@@ -245,10 +262,9 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   int next = 1;
   std::vector<int> label_of(b.parent.size(), 0);  // root -> label
   for (int i : order) {
-    int& cell = basin(i / w, i % w);
-    int& l = label_of[b.Find(cell)];
+    int& l = label_of[b.Find(basin[i])];
     if (l == 0) l = next++;
-    cell = l;
+    basin[i] = l;
   }
   labels->setTo(0, *labels < 0);  // cells that are not free
   return next;

@@ -77,31 +77,6 @@ OccupancyGrid::OccupancyGrid(const GridOptions& options) : options_(options) {
   options_.Validate();
 }
 
-CellIndex OccupancyGrid::ToCell(const Vec2& p) const {
-  return {static_cast<int>(std::floor((p.x() - origin_.x()) / options_.resolution_m)),
-          static_cast<int>(std::floor((p.y() - origin_.y()) / options_.resolution_m))};
-}
-
-Vec2 OccupancyGrid::ToWorld(const CellIndex& c) const {
-  return origin_ + options_.resolution_m * Vec2(c.ix + 0.5, c.iy + 0.5);
-}
-
-bool OccupancyGrid::Inside(const CellIndex& c) const {
-  return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_;
-}
-bool OccupancyGrid::Occupied(const CellIndex& c) const {
-  return Inside(c) && (flags_[Index(c)] & kOccupied);
-}
-bool OccupancyGrid::Explored(const CellIndex& c) const {
-  return Inside(c) && (flags_[Index(c)] & kExplored);
-}
-bool OccupancyGrid::Traversable(const CellIndex& c) const {
-  return Inside(c) && !traversable_.empty() && traversable_[Index(c)];
-}
-double OccupancyGrid::DistanceToObstacleM(const CellIndex& c) const {
-  if (!Inside(c) || clearance_m_.empty()) return 0.0;
-  return clearance_m_[Index(c)];
-}
 void OccupancyGrid::SetFlag(const CellIndex& c, std::uint8_t flag) {
   if (!Inside(c)) return;
   std::uint8_t& f = flags_[Index(c)];
@@ -270,10 +245,6 @@ void OccupancyGrid::MarkWalls(const std::vector<Vec2>& points) {
   // and the planner's layers stay valid).
   for (const auto& p : points)
     if (Inside(ToCell(p))) flags_[Index(ToCell(p))] |= kWall;
-}
-
-bool OccupancyGrid::Wall(const CellIndex& c) const {
-  return Inside(c) && (flags_[Index(c)] & kWall);
 }
 
 void OccupancyGrid::UpdateTraversable(bool require_explored) {

@@ -3,6 +3,7 @@
 // once a point of the obstacle band falls in it. Grows as the map grows.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -67,18 +68,27 @@ class OccupancyGrid {
   // the last call are recomputed (the first call, or a change of require_explored,
   // recomputes all); the result equals a recomputation of the whole grid.
   void UpdateTraversable(bool require_explored = true);
-  bool Traversable(const CellIndex& c) const;
-  bool Inside(const CellIndex& c) const;
-  bool Occupied(const CellIndex& c) const;
-  bool Explored(const CellIndex& c) const;
-  bool Wall(const CellIndex& c) const;
+  // The per-cell queries are defined here, inline: the planners call them millions of
+  // times a scan.
+  bool Inside(const CellIndex& c) const {
+    return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_;
+  }
+  bool Traversable(const CellIndex& c) const {
+    return Inside(c) && !traversable_.empty() && traversable_[Index(c)];
+  }
+  bool Occupied(const CellIndex& c) const { return Inside(c) && (flags_[Index(c)] & kOccupied); }
+  bool Explored(const CellIndex& c) const { return Inside(c) && (flags_[Index(c)] & kExplored); }
+  bool Wall(const CellIndex& c) const { return Inside(c) && (flags_[Index(c)] & kWall); }
   // All flags of a cell at once (0 outside the grid), for loops over many cells.
   std::uint8_t Flags(const CellIndex& c) const {
     return c.ix >= 0 && c.iy >= 0 && c.ix < width_ && c.iy < height_ ? flags_[Index(c)] : 0;
   }
   // Distance to the nearest occupied cell, at most clearance_cap_m (after
   // UpdateTraversable).
-  double DistanceToObstacleM(const CellIndex& c) const;
+  double DistanceToObstacleM(const CellIndex& c) const {
+    if (!Inside(c) || clearance_m_.empty()) return 0.0;
+    return clearance_m_[Index(c)];
+  }
   // Clearance a traversable cell needs: the robot radius less the tolerance.
   double RequiredClearanceM() const;
 
@@ -86,8 +96,13 @@ class OccupancyGrid {
   // margin); growing beyond options().max_cells throws std::length_error naming it.
   double CellsToContain(const Vec2& min_world, const Vec2& max_world) const;
 
-  CellIndex ToCell(const Vec2& p_world) const;
-  Vec2 ToWorld(const CellIndex& c) const;  // cell centre
+  CellIndex ToCell(const Vec2& p_world) const {
+    return {static_cast<int>(std::floor((p_world.x() - origin_.x()) / options_.resolution_m)),
+            static_cast<int>(std::floor((p_world.y() - origin_.y()) / options_.resolution_m))};
+  }
+  Vec2 ToWorld(const CellIndex& c) const {  // cell centre
+    return origin_ + options_.resolution_m * Vec2(c.ix + 0.5, c.iy + 0.5);
+  }
   int width() const { return width_; }
   int height() const { return height_; }
   double resolution_m() const { return options_.resolution_m; }

@@ -227,15 +227,15 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
   // that were in a small basin the round before (in flood order, as all cells were).
   const auto by_seed = [&b](int p, int q) { return b.seed[p] < b.seed[q]; };
   using BySeed = std::map<int, int, decltype(by_seed)>;
-  std::vector<int> small_cells = order;
-  for (bool changed = true; changed;) {
+  std::vector<int> small_cells;  // after the first round (which reads every free cell)
+  for (bool changed = true, first = true; changed; first = false) {
     changed = false;
     std::map<int, BySeed, decltype(by_seed)> border(by_seed);  // small root -> neighbour root -> cells
-    std::size_t kept = 0;
-    for (const int i : small_cells) {
+    std::vector<int> still_small;
+    for (const int i : first ? order : small_cells) {
       const int r = b.Find(basin[i]);
       if (b.size[r] >= min_cells) continue;
-      small_cells[kept++] = i;
+      still_small.push_back(i);
       int nb[4];
       const int n_nb = neighbours(i, nb);
       for (int k = 0; k < n_nb; ++k) {
@@ -244,7 +244,7 @@ int Watershed(const cv::Mat1f& dist, const cv::Mat1b& free_mask, float door_half
         if (q != r) ++border.try_emplace(r, by_seed).first->second[q];
       }
     }
-    small_cells.resize(kept);
+    small_cells.swap(still_small);
     std::vector<std::array<int, 3>> small;  // (size, seed, root)
     for (const auto& [r, nbrs] : border) small.push_back({b.size[r], b.seed[r], r});
     std::sort(small.begin(), small.end());

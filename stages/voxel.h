@@ -127,8 +127,8 @@ class VoxelModel {
   void OctreeToMaxLikelihoodPruned();
   // Collapses each block of 8 alike voxels of the octree into one node (OctoMap's
   // prune): every voxel keeps its value, and a later scan that updates one expands its
-  // block again. For a model of a whole building built from many scans, so that the
-  // settled free air and unseen space do not hold a node per voxel.
+  // block again. For a model of a whole building built from many scans, so that its
+  // settled free air and surfaces do not hold a node per voxel.
   void PruneOctree();
   std::size_t octree_nodes() const;  // nodes in the octree now (O(1))
 

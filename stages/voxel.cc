@@ -375,7 +375,7 @@ const octomap::OcTree& VoxelModel::octree() const {
 void VoxelModel::OctreeToMaxLikelihoodPruned() {
   octree();  // inner nodes up to date first
   impl_->tree.toMaxLikelihood();
-  impl_->tree.prune();
+  PruneOctree();
 }
 
 void VoxelModel::PruneOctree() {

@@ -54,8 +54,8 @@ BuildingModelInfo WriteBuildingOccupancy(const ScanStore& scans, const VoxelOpti
                                          const std::string& bt_path) {
   VoxelModel model(voxel, bounds_world, {}, /*clip=*/true);
   // Collapsed whenever the tree has doubled since the last prune: the free air and the
-  // unseen space of the rooms done settle, and the tree then holds about what the last
-  // scans left unsettled, not a node per voxel of the building.
+  // surfaces of the rooms done settle at OctoMap's clamping bounds, and the tree then
+  // holds about what the last scans left unsettled, not a node per voxel of the building.
   std::size_t pruned_nodes = 0;
   for (int i = 0; i < scans.size(); ++i) {
     model.Integrate(scans.Get(i));

@@ -231,8 +231,15 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   if (temp_run) fs::remove_all(ea.out_dir, ec);
   const io::RunReport& report = outcome.report;
 
+  // The rooms as they ended: one merged from pieces counts once (the pieces it took in
+  // keep their record, naming it).
   std::vector<Ring2> polygons;
-  for (const Room& r : report.rooms) polygons.push_back(r.polygon);
+  std::vector<std::size_t> room_of_label;  // label - 1 -> index into report.rooms
+  for (std::size_t i = 0; i < report.rooms.size(); ++i)
+    if (report.rooms[i].merged_into < 0) {
+      polygons.push_back(report.rooms[i].polygon);
+      room_of_label.push_back(i);
+    }
   const sim::LabelImage detected = sim::RasterizeRooms(polygons, plain.width, plain.height, res);
   row->score = sim::Score(detected, truth, free_mask);
   const std::vector<char> reachable = sim::RoomsConnectedToStart(
@@ -274,7 +281,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
   if (!temp_run) j["run_dir"] = ea.out_dir;
   Json det = Json::array();
   for (const sim::RoomMatch& m : s.detected) {
-    const Room& r = report.rooms[static_cast<std::size_t>(m.label - 1)];
+    const Room& r = report.rooms[room_of_label[static_cast<std::size_t>(m.label - 1)]];
     det.push_back({{"label", m.label},
                    {"id", r.id},
                    {"detected_at_scan", r.detected_at_scan},

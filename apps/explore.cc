@@ -121,7 +121,8 @@ io::RunReport::RoomScore ScoreRooms(const sim::World& world, const io::RunReport
     truth.push_back(r.polygon);
     for (const Vec2& v : r.polygon) box.extend(v);
   }
-  for (const Room& r : report.rooms) detected.push_back(r.polygon);
+  for (const Room& r : report.rooms)
+    if (r.merged_into < 0) detected.push_back(r.polygon);  // (merged: inside another's)
   if (box.min().minCoeff() < 0.0 || box.max().maxCoeff() > 2000.0) return score;
   const int w = static_cast<int>(std::ceil(box.max().x() / kRes)) + 1;
   const int h = static_cast<int>(std::ceil(box.max().y() / kRes)) + 1;

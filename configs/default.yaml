@@ -62,11 +62,12 @@ sensor: scanner360
 # rooms:
 
 # grid_rooms: the second room detector, a watershed of the explored grid's clearance;
-# at the end, every room's outline grown over the furniture that stands in it.
+# at the end, every room's outline grown over the furniture that stands in it, and the
+# stretches of one corridor merged into one room.
 #   enabled (true | false), door_width_m, min_area_m2, min_new_fraction,
 #   min_prominence_m, corridor_elongation, walls_only (true | false), simplify_cells,
 #   cell_m, window_m, furniture_reach_m, check_wall_loops (true | false),
-#   leftover_rooms (true | false)
+#   leftover_rooms (true | false), merge_min_elongation, merge_max_widening
 # grid_rooms:
 
 # voxel: the room model of paper section 4 (OctoMap; the paper's 0.2 m = 0.008 m^3).

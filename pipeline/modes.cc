@@ -198,13 +198,17 @@ class RoomsMode : public ModePolicy {
                           std::abs(area_m2 - s->final_area_m2) < st.grid_room_detector.MinAreaM2();
     if (changed && !deferred) FinalPass(st, s, d);
     GrowNewRooms(st, s, d);
-    if (!st.options.explore.rooms_in_3d) return false;
-    if (EnterNearestWaitingRoom(st, distances, s, d)) return true;
-    // No waiting room could be entered after all: the deferred pass runs now.
-    if (!deferred) return false;
-    FinalPass(st, s, d);
-    GrowNewRooms(st, s, d);
-    return EnterNearestWaitingRoom(st, distances, s, d);
+    if (st.options.explore.rooms_in_3d) {
+      if (EnterNearestWaitingRoom(st, distances, s, d)) return true;
+      // No waiting room could be entered after all: the deferred pass runs now.
+      if (deferred) {
+        FinalPass(st, s, d);
+        GrowNewRooms(st, s, d);
+        if (EnterNearestWaitingRoom(st, distances, s, d)) return true;
+      }
+    }
+    MergeRoomsFoundInPieces(st, s, d);  // the exploration ends here: its rooms are final
+    return false;
   }
 
  private:
@@ -219,6 +223,27 @@ class RoomsMode : public ModePolicy {
     // known room's) that are a room's size and a door's width.
     for (Room& r : st.grid_room_detector.LeftoverRooms(s->grid, s->rooms))
       Add(std::move(r), d->scan_id, s, &d->new_rooms);
+  }
+  // The map is complete and every room has had its 3D phase: the stretches of one
+  // corridor, announced one by one as the robot went, become one room under the lowest
+  // id; the others keep their record and name the room they joined.
+  void MergeRoomsFoundInPieces(const ModeStages& st, ExplorerState* s, Decision* d) const {
+    for (const RoomMerge& m : st.grid_room_detector.CorridorStretches(s->grid, s->rooms)) {
+      Room& keeper = s->rooms[static_cast<std::size_t>(m.rooms.front())];
+      std::string merged;
+      for (std::size_t i = 1; i < m.rooms.size(); ++i) {
+        Room& r = s->rooms[static_cast<std::size_t>(m.rooms[i])];
+        r.merged_into = keeper.id;
+        merged += (i > 1 ? ", " : "") + std::to_string(r.id);
+      }
+      SetRoomPolygon(m.polygon, m.area_m2, &keeper);
+      char why[160];
+      std::snprintf(why, sizeof(why),
+                    " merged into room %d (stretches of one corridor, open to each other over "
+                    "%.1f m or more; now %.1f m^2); ",
+                    keeper.id, m.opening_m, m.area_m2);
+      d->note += (m.rooms.size() > 2 ? "rooms " : "room ") + merged + why;
+    }
   }
   // The map is complete: each room not grown yet takes in the furniture inside it
   // (online, its neighbours' unexplored space could not be told from furniture, and a

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <tuple>
+#include <unordered_map>
 
 #include "stages/polygon.h"
 #include "stages/ring.h"
@@ -103,15 +105,6 @@ bool EnclosesRoomSized(const cv::Mat1b& mask, double min_cells) {
   return false;
 }
 
-// A room's polygon, area, box and the cuboid's footprint.
-void SetPolygon(const Ring2& ring, double area_m2, Room* room) {
-  room->polygon = ring;
-  room->area_m2 = area_m2;
-  room->bbox = Eigen::AlignedBox2d();
-  for (const Vec2& v : ring) room->bbox.extend(v);
-  room->cuboid.min().head<2>() = room->bbox.min();
-  room->cuboid.max().head<2>() = room->bbox.max();
-}
 
 // Union-find over basins (one per clearance peak), with each set's highest clearance,
 // size and seed: the peak cell it grew from. Kept per basin, not per cell, so that the
@@ -329,6 +322,10 @@ void GridRoomsOptions::Validate() const {
                 "grid_rooms.furniture_reach_m", "must be in [0, 5] m (0 = no growing)");
   RequireOption(window_m >= 0.0 && window_m <= 1e4, "grid_rooms.window_m",
                 "must be in [0, 10000] m (0 = the whole grid)");
+  RequireOption(merge_min_elongation >= 0.0 && merge_min_elongation <= 100.0,
+                "grid_rooms.merge_min_elongation", "must be in [0, 100] (0 = never merge)");
+  RequireOption(merge_max_widening >= 0.0 && merge_max_widening <= 10.0,
+                "grid_rooms.merge_max_widening", "must be in [0, 10]");
 }
 
 Eigen::AlignedBox2d GridRoomDetector::WindowAround(const Vec2& robot_world) const {
@@ -502,7 +499,7 @@ void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::v
   if (ring.empty()) return;
   const double area = std::abs(SignedArea(ring));
   if (area < room->area_m2) return;  // the outline lost more than it gained
-  SetPolygon(ring, area, room);
+  SetRoomPolygon(ring, area, room);
 }
 
 int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) const {
@@ -580,8 +577,179 @@ std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
     room.source = Room::Source::kGridFinal;
     room.cuboid = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(),
                                       Eigen::Vector3d(0.0, 0.0, rooms_.wall_height_m));
-    SetPolygon(ring, area, &room);
+    SetRoomPolygon(ring, area, &room);
     out.push_back(std::move(room));
+  }
+  return out;
+}
+
+std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& grid,
+                                                          const std::vector<Room>& rooms) const {
+  std::vector<RoomMerge> out;
+  const int gw = grid.width(), gh = grid.height();
+  const double kappa = options_.merge_min_elongation, tau = options_.merge_max_widening;
+  if (!options_.enabled || kappa <= 0.0 || rooms.size() < 2 || gw < 3 || gh < 3)
+    return out;
+  const int f = std::max(1, static_cast<int>(std::lround(options_.cell_m / grid.resolution_m())));
+  const double res = grid.resolution_m() * f;
+  const int w = (gw + f - 1) / f, h = (gh + f - 1) / f;
+  const Vec2 origin = grid.origin_world();
+  const cv::Mat1b free_mask = Pool(grid, 0, 0, gw, gh, f, options_.walls_only).free;
+  cv::Mat1f clearance;
+  cv::distanceTransform(free_mask, clearance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  // Which room each cell lies in (the last one drawn where two overlap), -1 in none.
+  const int n_rooms = static_cast<int>(rooms.size());
+  cv::Mat1i owner(h, w, -1);
+  for (int r = 0; r < n_rooms; ++r) {
+    if (rooms[r].merged_into >= 0 || rooms[r].polygon.size() < 3) continue;
+    std::vector<cv::Point> pts;
+    for (const Vec2& v : rooms[r].polygon) {
+      const Vec2 p = (v - origin) / res;
+      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    }
+    cv::fillPoly(owner, std::vector<std::vector<cv::Point>>{pts}, r);
+  }
+  std::vector<int> free_cells(static_cast<std::size_t>(n_rooms), 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (owner(y, x) >= 0 && free_mask(y, x)) ++free_cells[static_cast<std::size_t>(owner(y, x))];
+  // Seams: the free cells of room a within 3 cells of room b along x or y (over free
+  // cells in no room: the outlines of neighbours leave a gap), and b's of a.
+  constexpr int kSeamCells = 3;
+  struct Seam {
+    cv::Rect box;  // of its cells
+    int cells = 0;
+  };
+  std::map<std::pair<int, int>, Seam> seams;
+  const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int a = owner(y, x);
+      if (a < 0 || !free_mask(y, x)) continue;
+      int touched[4] = {-1, -1, -1, -1};
+      for (int k = 0; k < 4; ++k)
+        for (int step = 1; step <= kSeamCells; ++step) {
+          const int nx = x + step * dx[k], ny = y + step * dy[k];
+          if (nx < 0 || ny < 0 || nx >= w || ny >= h || !free_mask(ny, nx)) break;
+          const int b = owner(ny, nx);
+          if (b == a) break;
+          if (b < 0) continue;
+          touched[k] = b;
+          break;
+        }
+      std::sort(touched, touched + 4);
+      for (int k = 0; k < 4; ++k)
+        if (touched[k] >= 0 && (k == 0 || touched[k] != touched[k - 1])) {
+          Seam& s = seams[{std::min(a, touched[k]), std::max(a, touched[k])}];
+          s.box = s.cells == 0 ? cv::Rect(x, y, 1, 1) : (s.box | cv::Rect(x, y, 1, 1));
+          ++s.cells;
+        }
+    }
+  // Two rooms are stretches of one corridor when the seam between them (its width: the
+  // diagonal of its cells' box) is wider than a door, spans each one's whole width there
+  // (neither widens beyond it within the seam's width: a room open onto a corridor is
+  // wider than the corridor next to it), and each covers merge_min_elongation times the
+  // seam's width squared.
+  const double door_cells = DoorWidthM() / res;
+  std::vector<std::tuple<int, int, double>> joins;
+  for (const auto& [pair, seam] : seams) {
+    const double width = std::hypot(seam.box.width, seam.box.height);
+    if (width <= door_cells) continue;
+    bool corridor = true;
+    for (const int r : {pair.first, pair.second}) {
+      if (free_cells[static_cast<std::size_t>(r)] < kappa * width * width) corridor = false;
+      const int reach = static_cast<int>(std::ceil(width));
+      const cv::Rect near = (seam.box + cv::Size(2 * reach, 2 * reach) - cv::Point(reach, reach)) &
+                            cv::Rect(0, 0, w, h);
+      float peak = 0.0f;
+      for (int y = near.y; y < near.y + near.height && corridor; ++y)
+        for (int x = near.x; x < near.x + near.width; ++x)
+          if (owner(y, x) == r) peak = std::max(peak, clearance(y, x));
+      if (peak > 0.5 * width * (1.0 + tau)) corridor = false;
+      if (!corridor) break;
+    }
+    if (corridor) joins.emplace_back(pair.first, pair.second, width * res);
+  }
+  std::vector<int> parent(static_cast<std::size_t>(n_rooms));
+  for (int r = 0; r < n_rooms; ++r) parent[static_cast<std::size_t>(r)] = r;
+  auto find = [&parent](int i) {
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    return i;
+  };
+  for (const auto& [a, b, width_m] : joins) parent[static_cast<std::size_t>(find(a))] = find(b);
+  std::map<int, std::vector<int>> groups;
+  std::map<int, double> narrowest;  // per group: the narrowest seam that joined it
+  for (const auto& [a, b, width_m] : joins) {
+    groups[find(a)];
+    auto [it, fresh] = narrowest.emplace(find(a), width_m);
+    if (!fresh) it->second = std::min(it->second, width_m);
+  }
+  for (int r = 0; r < n_rooms; ++r)
+    if (groups.count(find(r))) groups[find(r)].push_back(r);
+  // The union of `members`' outlines, seams closed; none when it is not one outline or
+  // would close around a block of rooms (a room's polygon has no holes).
+  auto merged = [&](const std::vector<int>& members, RoomMerge* m) {
+    cv::Rect box;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      const Room& r = rooms[static_cast<std::size_t>(members[i])];
+      const Vec2 lo = (r.bbox.min() - origin) / res, hi = (r.bbox.max() - origin) / res;
+      const cv::Rect b(cv::Point(static_cast<int>(std::floor(lo.x())) - kSeamCells,
+                                 static_cast<int>(std::floor(lo.y())) - kSeamCells),
+                       cv::Point(static_cast<int>(std::ceil(hi.x())) + kSeamCells + 1,
+                                 static_cast<int>(std::ceil(hi.y())) + kSeamCells + 1));
+      box = i == 0 ? b : (box | b);
+    }
+    box &= cv::Rect(0, 0, w, h);
+    if (box.empty()) return false;
+    cv::Mat1b mask(box.size(), static_cast<unsigned char>(0));
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x) {
+        const int r = owner(box.y + y, box.x + x);
+        if (r >= 0 && std::find(members.begin(), members.end(), r) != members.end())
+          mask(y, x) = 255;
+      }
+    // (Outside the box is empty: OpenCV's default border would let the erosion keep the
+    // dilation's band along the box's edge.)
+    cv::morphologyEx(mask, mask, cv::MORPH_CLOSE,
+                     cv::getStructuringElement(cv::MORPH_RECT,
+                                               cv::Size(2 * kSeamCells + 1, 2 * kSeamCells + 1)),
+                     cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    if (EnclosesRoomSized(mask, MinAreaM2() / (res * res))) return false;
+    m->polygon = Outline(mask, origin + res * Vec2(box.x, box.y), res, options_.simplify_cells);
+    if (m->polygon.empty()) return false;
+    m->area_m2 = std::abs(SignedArea(m->polygon));
+    // The largest outline leaves out a piece of the union: not one room.
+    return m->area_m2 >= 0.9 * cv::countNonZero(mask) * res * res;
+  };
+  for (auto& [root, members] : groups) {
+    std::sort(members.begin(), members.end(), [&rooms](int a, int b) {
+      return rooms[static_cast<std::size_t>(a)].id < rooms[static_cast<std::size_t>(b)].id;
+    });
+    RoomMerge m;
+    m.opening_m = narrowest[root];
+    if (merged(members, &m)) {
+      m.rooms = members;
+      out.push_back(std::move(m));
+      continue;
+    }
+    // A corridor around a block of rooms: all of it but one stretch (the smallest that
+    // opens the ring), so that one room does not close around the block.
+    std::vector<int> by_area = members;
+    std::sort(by_area.begin(), by_area.end(), [&free_cells](int a, int b) {
+      return free_cells[static_cast<std::size_t>(a)] < free_cells[static_cast<std::size_t>(b)] ||
+             (free_cells[static_cast<std::size_t>(a)] == free_cells[static_cast<std::size_t>(b)] && a < b);
+    });
+    for (std::size_t k = 0; k < by_area.size() && members.size() > 2; ++k) {
+      std::vector<int> rest;
+      for (int r : members)
+        if (r != by_area[k]) rest.push_back(r);
+      if (!merged(rest, &m)) continue;
+      m.rooms = rest;
+      out.push_back(std::move(m));
+      break;
+    }
   }
   return out;
 }

@@ -76,6 +76,20 @@ struct GridRoomsOptions {
   // At the end, a patch of explored space in no room that is a room's size and a door's
   // width is a room (LeftoverRooms).
   bool leftover_rooms = true;
+  // At the end, neighbouring rooms that are stretches of one corridor become one
+  // (CorridorStretches; online, the window and the rooms known by then cut a corridor
+  // into the stretches seen at the time): the seam between them is wider than a door and
+  // spans each one's whole width (within the seam's width of it, neither's clearance
+  // exceeds (1 + merge_max_widening) x half the seam: a room open onto a corridor is
+  // wider than its opening, a hall opens up), and each covers at least
+  // merge_min_elongation x the seam's width squared (a corridor runs on; a short stub
+  // does not count). 0 = never merge. Measured on the 20 IPA maps against no merging
+  // (plain / furnished P and R; mean IoU): 3 and 0.2: P 0.951 / 0.947, R 0.939 / 0.901,
+  // IoU 0.864 / 0.815 (none: 0.951 / 0.945, 0.938 / 0.898, 0.865 / 0.815); 2 and 0.2:
+  // R 0.939 / 0.901 but IoU 0.860 / 0.811; 3 and 0.55: R 0.939 / 0.902, P 0.950 / 0.941,
+  // IoU 0.860 / 0.780 (rooms merged into corridors).
+  double merge_min_elongation = 3.0;
+  double merge_max_widening = 0.2;
   template <typename Visitor>
   void VisitFields(Visitor&& v) {
     v("enabled", enabled);
@@ -91,8 +105,19 @@ struct GridRoomsOptions {
     v("furniture_reach_m", furniture_reach_m);
     v("check_wall_loops", check_wall_loops);
     v("leftover_rooms", leftover_rooms);
+    v("merge_min_elongation", merge_min_elongation);
+    v("merge_max_widening", merge_max_widening);
   }
   void Validate() const;           // throws std::invalid_argument naming the field
+};
+
+// Rooms that are one room: `rooms` are indices into the rooms given, the lowest id
+// first; `polygon` covers them all.
+struct RoomMerge {
+  std::vector<int> rooms;
+  Ring2 polygon;
+  double area_m2 = 0.0;
+  double opening_m = 0.0;  // the narrowest seam that joined two of them
 };
 
 class GridRoomDetector {
@@ -124,6 +149,13 @@ class GridRoomDetector {
   // (A_min, and a cell half a door from its edge): a stretch of corridor between rooms
   // that the regions left out, because each region it lay in was mostly a known room.
   std::vector<Room> LeftoverRooms(const OccupancyGrid& grid, const std::vector<Room>& known) const;
+
+  // At the end of the exploration: the groups of `rooms` (those not merged already) that
+  // are stretches of one corridor (see merge_min_elongation), each stretch joined to the
+  // next by a seam wider than a door; their merged outline (none for a group that would
+  // close around a block of rooms: a polygon has no holes).
+  std::vector<RoomMerge> CorridorStretches(const OccupancyGrid& grid,
+                                          const std::vector<Room>& rooms) const;
 
   double MinAreaM2() const;   // the least area of a room: min_area_m2, or A_min when it is 0
 

@@ -106,6 +106,15 @@ double IntersectionAreaM2(const Ring2& a, const Ring2& b) {
   return area;
 }
 
+void SetRoomPolygon(const Ring2& ring, double area_m2, Room* room) {
+  room->polygon = ring;
+  room->area_m2 = area_m2;
+  room->bbox = Eigen::AlignedBox2d();
+  for (const Vec2& v : ring) room->bbox.extend(v);
+  room->cuboid.min().head<2>() = room->bbox.min();
+  room->cuboid.max().head<2>() = room->bbox.max();
+}
+
 const char* ToString(Room::Source s) {
   switch (s) {
     case Room::Source::kWallLoop: return "wall_loop";

@@ -64,7 +64,14 @@ struct Room {
   Eigen::AlignedBox3d cuboid;    // bbox x [0, wall height]: the voxel model's extent
   std::vector<int> lines;        // indices into the A it was found in, in loop order
   int detected_at_scan = -1;
+  // At the end of the exploration, a room found in pieces (a corridor announced stretch
+  // by stretch) is merged into its piece of lowest id, whose polygon then covers them
+  // all; the others keep their record and name it here. -1: a room of its own.
+  int merged_into = -1;
 };
+
+// Sets a room's polygon, area, box and its cuboid's footprint (the cuboid's height stays).
+void SetRoomPolygon(const Ring2& ring, double area_m2, Room* room);
 
 class RoomDetector {
  public:

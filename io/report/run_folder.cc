@@ -281,6 +281,7 @@ void RunFolder::WriteReport(const RunReport& r) const {
                      {"bbox_min", XyJson(room.bbox.min())},
                      {"bbox_max", XyJson(room.bbox.max())},
                      {"cuboid_height_m", room.cuboid.max().z()}});
+    if (room.merged_into >= 0) rooms.back()["merged_into"] = room.merged_into;
   }
   j["rooms"] = rooms;
   json progress = json::array();

@@ -85,6 +85,7 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
   // Rooms like the paper's Fig. 4: a colour each (golden-angle hues), id at the centroid.
   for (std::size_t i = 0; i < f.rooms.size(); ++i) {
     const Room& r = f.rooms[i];
+    if (r.merged_into >= 0) continue;  // drawn as part of the room it was merged into
     const int hue = static_cast<int>(std::fmod(r.id * 137.508, 360.0));
     // Rooms of the grid detector have a dashed outline (Algorithm 1's a solid one).
     const bool from_grid = r.source != Room::Source::kWallLoop;
@@ -95,8 +96,11 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
     for (const Vec2& v : r.polygon) centroid += v;
     centroid /= std::max<std::size_t>(1, r.polygon.size());
     os << "<text x=\"" << c.X(centroid.x()) << "\" y=\"" << c.Y(centroid.y())
-       << "\" font-size=\"16\" text-anchor=\"middle\" font-family=\"sans-serif\">room " << r.id
-       << (from_grid ? " (grid)" : "") << "</text>\n";
+       << "\" font-size=\"16\" text-anchor=\"middle\" font-family=\"sans-serif\">room " << r.id;
+    std::string pieces;  // the rooms merged into it at the end
+    for (const Room& m : f.rooms)
+      if (m.merged_into == r.id) pieces += (pieces.empty() ? " + " : ", ") + std::to_string(m.id);
+    os << pieces << (from_grid ? " (grid)" : "") << "</text>\n";
   }
   os << "<g stroke-width=\"1.5\" stroke-linecap=\"round\">\n";
   for (const auto& [s, kind] : f.boundary)

@@ -285,5 +285,99 @@ TEST(GridRoomsTest, ARoomIsGrownOverTheWardrobeInItsCornerAndNotIntoTheNextRoom)
   EXPECT_EQ(kept.polygon, right.polygon);
 }
 
+// Walls along the segment a-b (both bands see them), every 2 cm.
+void AddWall(const Vec2& a, const Vec2& b, std::vector<Vec2>* walls) {
+  const int n = static_cast<int>(std::ceil((b - a).norm() / 0.02));
+  for (int k = 0; k <= n; ++k) walls->push_back(a + (b - a) * (static_cast<double>(k) / n));
+}
+Room RoomOf(int id, const Ring2& polygon) {
+  Room r;
+  r.id = id;
+  r.source = Room::Source::kGridClosed;
+  SetRoomPolygon(polygon, std::abs(SignedArea(polygon)), &r);
+  return r;
+}
+
+// A 2 m corridor, x in [0, 20], y in [4, 6], found online in two stretches (x = 9 cuts
+// it); below it an open cubicle (x in [2, 5]) whose whole 3 m front is open onto it and a
+// room behind a 0.9 m door (x in [10, 14]); at its east end a hall, 8 x 10 m, that the
+// corridor opens into over its full width.
+TEST(GridRoomsTest, TheStretchesOfOneCorridorAreMergedAndRoomsOpenOntoItAreNot) {
+  OccupancyGrid g(GridOptions{});
+  const Ring2 west = {{0, 4}, {9, 4}, {9, 6}, {0, 6}}, east = {{9, 4}, {20, 4}, {20, 6}, {9, 6}};
+  const Ring2 cubicle = {{2, 0}, {5, 0}, {5, 4}, {2, 4}}, office = {{10, 0}, {14, 0}, {14, 4}, {10, 4}};
+  const Ring2 hall = {{20, 0}, {28, 0}, {28, 10}, {20, 10}};
+  g.MarkExplored({west, east, cubicle, office, hall});
+  std::vector<Vec2> walls;
+  AddWall({0, 6}, {20, 6}, &walls);   // the corridor's north wall
+  AddWall({0, 4}, {0, 6}, &walls);    // its west end
+  AddWall({0, 4}, {2, 4}, &walls);    // its south wall, open over the cubicle
+  AddWall({5, 4}, {11.5, 4}, &walls);  // ... and a 0.9 m door into the office
+  AddWall({12.4, 4}, {20, 4}, &walls);
+  AddWall({2, 0}, {2, 4}, &walls);
+  AddWall({5, 0}, {5, 4}, &walls);
+  AddWall({2, 0}, {5, 0}, &walls);
+  AddWall({10, 0}, {14, 0}, &walls);
+  AddWall({10, 0}, {10, 4}, &walls);
+  AddWall({14, 0}, {14, 4}, &walls);
+  AddWall({20, 0}, {20, 4}, &walls);  // the hall, open at x = 20 over y in [4, 6]
+  AddWall({20, 6}, {20, 10}, &walls);
+  AddWall({20, 0}, {28, 0}, &walls);
+  AddWall({20, 10}, {28, 10}, &walls);
+  AddWall({28, 0}, {28, 10}, &walls);
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  const std::vector<Room> rooms = {RoomOf(0, west), RoomOf(1, cubicle), RoomOf(2, office),
+                                   RoomOf(3, east), RoomOf(4, hall)};
+  const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, rooms);
+  ASSERT_EQ(merges.size(), 1u);
+  EXPECT_EQ(merges[0].rooms, (std::vector<int>{0, 3})) << "the lowest id first";
+  EXPECT_NEAR(merges[0].opening_m, 2.0, 0.3);
+  EXPECT_NEAR(merges[0].area_m2, 40.0, 3.0);
+  EXPECT_TRUE(PointInRing(merges[0].polygon, {4.0, 5.0}));
+  EXPECT_TRUE(PointInRing(merges[0].polygon, {15.0, 5.0}));
+  for (const Vec2& p : {Vec2(3.5, 2.0), Vec2(12.0, 2.0), Vec2(24.0, 5.0)})
+    EXPECT_FALSE(PointInRing(merges[0].polygon, p)) << p.transpose();
+  // Merged already: nothing more to merge; off: nothing at all.
+  std::vector<Room> after = rooms;
+  after[3].merged_into = 0;
+  SetRoomPolygon(merges[0].polygon, merges[0].area_m2, &after[0]);
+  EXPECT_TRUE(Detector().CorridorStretches(g, after).empty());
+  GridRoomsOptions off;
+  off.merge_min_elongation = 0.0;
+  EXPECT_TRUE(GridRoomDetector(off, RoomsOptions{}).CorridorStretches(g, rooms).empty());
+}
+
+// A 2 m corridor around an 8 x 8 m block, found in four stretches: merged whole, it
+// would close around the block (a room's polygon has no holes), so its smallest stretch
+// stays a room of its own.
+TEST(GridRoomsTest, ACorridorAroundABlockIsNotMergedIntoARing) {
+  OccupancyGrid g(GridOptions{});
+  const Ring2 south = {{0, 0}, {12, 0}, {12, 2}, {0, 2}}, north = {{0, 10}, {12, 10}, {12, 12}, {0, 12}};
+  const Ring2 west = {{0, 2}, {2, 2}, {2, 10}, {0, 10}}, east = {{10, 2}, {12, 2}, {12, 10}, {10, 10}};
+  g.MarkExplored({south, north, west, east});
+  std::vector<Vec2> walls;
+  AddWall({0, 0}, {12, 0}, &walls);
+  AddWall({0, 12}, {12, 12}, &walls);
+  AddWall({0, 0}, {0, 12}, &walls);
+  AddWall({12, 0}, {12, 12}, &walls);
+  AddWall({2, 2}, {10, 2}, &walls);
+  AddWall({2, 10}, {10, 10}, &walls);
+  AddWall({2, 2}, {2, 10}, &walls);
+  AddWall({10, 2}, {10, 10}, &walls);
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  const std::vector<Room> ring = {RoomOf(0, south), RoomOf(1, west), RoomOf(2, north), RoomOf(3, east)};
+  const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, ring);
+  ASSERT_EQ(merges.size(), 1u);
+  ASSERT_EQ(merges[0].rooms.size(), 3u);
+  EXPECT_FALSE(PointInRing(merges[0].polygon, {6.0, 6.0})) << "the block is in no corridor";
+  // The west stretch, as small as the east one but with the lower index, is left out.
+  EXPECT_EQ(merges[0].rooms, (std::vector<int>{0, 2, 3}));
+  EXPECT_NEAR(merges[0].area_m2, 64.0, 3.0);  // the corridor's 80 m^2 less the west's 16
+}
+
 }  // namespace
 }  // namespace roomex

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "io/report/svg.h"
+#include "stages/rooms.h"
 
 namespace roomex::io {
 namespace {
@@ -153,6 +154,38 @@ TEST(SvgTest, FigureIsAnSvgWithTheJumpEdgesInRed) {
   EXPECT_EQ(s.rfind("<svg", 0), 0u);
   EXPECT_NE(s.find("#e01010"), std::string::npos);
   EXPECT_NE(s.find("</svg>"), std::string::npos);
+}
+
+// A room merged into another at the end keeps its record in report.json, naming the
+// room it joined; the figure draws the merged room once and names its pieces.
+TEST(RunFolderTest, AMergedRoomIsReportedWithTheRoomItJoinedAndDrawnAsPartOfIt) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "run_folder_merged";
+  fs::remove_all(dir);
+  RunFolder f(dir.string(), "");
+  Room corridor, stretch;
+  corridor.id = 2;
+  SetRoomPolygon({{0, 0}, {10, 0}, {10, 2}, {0, 2}}, 20.0, &corridor);
+  stretch.id = 5;
+  SetRoomPolygon({{6, 0}, {10, 0}, {10, 2}, {6, 2}}, 8.0, &stretch);
+  stretch.merged_into = 2;
+  RunReport r;
+  r.status = "done";
+  r.rooms = {corridor, stretch};
+  f.WriteReport(r);
+  const auto rep = nlohmann::json::parse(Slurp(dir / "report.json"));
+  ASSERT_EQ(rep["rooms"].size(), 2u);
+  EXPECT_FALSE(rep["rooms"][0].contains("merged_into"));
+  EXPECT_EQ(rep["rooms"][1]["merged_into"], 2);
+
+  const fs::path p = dir / "rooms.svg";
+  ExplorationFigure fig;
+  fig.title = "t";
+  fig.explored = {{{{0, 0}, {10, 0}, {10, 2}, {0, 2}}, {}}};
+  fig.rooms = r.rooms;
+  WriteExplorationSvg(p.string(), fig);
+  const std::string svg = Slurp(p);
+  EXPECT_NE(svg.find(">room 2 + 5<"), std::string::npos);
+  EXPECT_EQ(svg.find(">room 5"), std::string::npos) << "the piece is not drawn on its own";
 }
 
 }  // namespace

@@ -650,7 +650,9 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
   // (neither widens beyond it within the seam's width: a room open onto a corridor is
   // wider than the corridor next to it), and each covers merge_min_elongation times the
   // seam's width squared.
-  const double door_cells = DoorWidthM() / res;
+  // (The widest door Algorithm 1 closes a loop across: lambda, or a gap between collinear
+  // walls.)
+  const double door_cells = std::max(DoorWidthM(), rooms_.collinear_door_m) / res;
   std::vector<std::tuple<int, int, double>> joins;
   for (const auto& [pair, seam] : seams) {
     const double width = std::hypot(seam.box.width, seam.box.height);

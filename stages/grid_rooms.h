@@ -78,16 +78,17 @@ struct GridRoomsOptions {
   bool leftover_rooms = true;
   // At the end, neighbouring rooms that are stretches of one corridor become one
   // (CorridorStretches; online, the window and the rooms known by then cut a corridor
-  // into the stretches seen at the time): the seam between them is wider than a door and
+  // into the stretches seen at the time): the seam between them is wider than a door (λ,
+  // or rooms.collinear_door_m where it is wider: Algorithm 1 closes loops across both) and
   // spans each one's whole width (within the seam's width of it, neither's clearance
   // exceeds (1 + merge_max_widening) x half the seam: a room open onto a corridor is
   // wider than its opening, a hall opens up), and each covers at least
   // merge_min_elongation x the seam's width squared (a corridor runs on; a short stub
-  // does not count). 0 = never merge. Measured on the 20 IPA maps against no merging
-  // (plain / furnished P and R; mean IoU): 3 and 0.2: P 0.951 / 0.947, R 0.939 / 0.901,
-  // IoU 0.864 / 0.815 (none: 0.951 / 0.945, 0.938 / 0.898, 0.865 / 0.815); 2 and 0.2:
-  // R 0.939 / 0.901 but IoU 0.860 / 0.811; 3 and 0.55: R 0.939 / 0.902, P 0.950 / 0.941,
-  // IoU 0.860 / 0.780 (rooms merged into corridors).
+  // does not count). 0 = never merge. Measured on the 20 IPA maps (plain / furnished P
+  // and R; mean IoU): 3 and 0.2: P 0.951 / 0.946, R 0.939 / 0.900, IoU 0.864 / 0.815
+  // (no merging: 0.951 / 0.945, 0.938 / 0.898, 0.865 / 0.815). Looser ones, measured on
+  // a first version whose merged outline took a 0.15 m band more: 2 and 0.2 gave IoU
+  // 0.860 / 0.811, 3 and 0.55 IoU 0.860 / 0.780 (rooms merged into corridors).
   double merge_min_elongation = 3.0;
   double merge_max_widening = 0.2;
   template <typename Visitor>

@@ -560,8 +560,10 @@ std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
       p = std::max(p, clearance(y, x));
     }
   const double min_cells = MinAreaM2() / (res * res);
+  // A passage the robot can drive (a cell its radius from the patch's edge), not a sliver
+  // along a room's outline; no more than half a door.
   const float min_clearance = static_cast<float>(
-      0.5 * DoorWidthM() / res);
+      std::min(0.5 * DoorWidthM(), grid.options().robot_radius_m) / res);
   for (int k = 1; k < n; ++k) {
     if (stats(k, cv::CC_STAT_AREA) < min_cells || peak[static_cast<std::size_t>(k)] < min_clearance)
       continue;  // a sliver along a room's edge, or a corner

@@ -73,8 +73,12 @@ struct GridRoomsOptions {
   // 0.947 -> 0.951, furnished 0.938 -> 0.944, mean IoU 0.850 -> 0.859 / 0.798 -> 0.810,
   // recall 0.936 / 0.896 -> 0.936 / 0.895.
   bool check_wall_loops = true;
-  // At the end, a patch of explored space in no room that is a room's size and a door's
-  // width is a room (LeftoverRooms).
+  // At the end, a patch of explored space in no room that is a room's size and a passage
+  // the robot can drive is a room (LeftoverRooms). Its width was half a door (λ / 2 from
+  // the edge) until narrow corridors between rooms (1.2 m in lab_b) stayed in no room: a
+  // cell the robot's radius (grid.robot_radius_m, at most λ / 2) from the edge gave, on
+  // the 20 IPA maps, plain P / R 0.951 / 0.939 -> 0.952 / 0.940, furnished 0.946 / 0.900
+  // -> 0.946 / 0.901 (only lab_b changed: R 0.909 -> 0.923, 0.888 -> 0.903).
   bool leftover_rooms = true;
   // At the end, neighbouring rooms that are stretches of one corridor become one
   // (CorridorStretches; online, the window and the rooms known by then cut a corridor
@@ -146,9 +150,10 @@ class GridRoomDetector {
   void GrowOverFurniture(const OccupancyGrid& grid, const std::vector<Room>& known,
                          Room* room) const;
   // At the end of the exploration, after Run: each patch of explored free space (explored,
-  // not a wall) in none of the `known` rooms that is a room's size and a door's width
-  // (A_min, and a cell half a door from its edge): a stretch of corridor between rooms
-  // that the regions left out, because each region it lay in was mostly a known room.
+  // not a wall) in none of the `known` rooms that is a room's size and a passage the robot
+  // can drive (A_min, and a cell the robot's radius, at most half a door, from its edge):
+  // a stretch of corridor between rooms that the regions left out, because each region
+  // it lay in was mostly a known room.
   std::vector<Room> LeftoverRooms(const OccupancyGrid& grid, const std::vector<Room>& known) const;
 
   // At the end of the exploration: the groups of `rooms` (those not merged already) that

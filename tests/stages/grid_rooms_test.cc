@@ -224,8 +224,8 @@ TEST(GridRoomsTest, ARoomSizedStretchLeftBetweenKnownRoomsIsARoomAndASliverIsNot
   EXPECT_FALSE(PointInRing(found[0].polygon, {8.0, 2.0})) << "not into the known room";
   EXPECT_NEAR(found[0].area_m2, 1.45 * 3.9, 0.6);
   EXPECT_EQ(found[0].source, Room::Source::kGridFinal);
-  // Known up to x = 9.5: a 0.55 m strip, above A_min = 1 m^2 here, but half a door (0.5
-  // m) from its edge nowhere.
+  // Known up to x = 9.5: a 0.55 m strip, above A_min = 1 m^2 here, but the robot's radius
+  // (0.3 m) from its edge nowhere: a sliver, no passage.
   RoomsOptions small;
   small.min_area_m2 = 1.0;
   Room right_most = right_part;
@@ -233,6 +233,13 @@ TEST(GridRoomsTest, ARoomSizedStretchLeftBetweenKnownRoomsIsARoomAndASliverIsNot
   const GridRoomDetector small_rooms(GridRoomsOptions{}, small);
   EXPECT_TRUE(small_rooms.LeftoverRooms(g, {left, right_most}).empty());
   EXPECT_EQ(small_rooms.LeftoverRooms(g, {left, right_part}).size(), 1u);
+  // Known up to x = 9.2: a 0.8 m strip, narrower than a door (1 m) but a passage the
+  // robot drives: a narrow corridor between rooms is a room.
+  Room right_mid = right_part;
+  right_mid.polygon = {{5.05, 0}, {9.2, 0}, {9.2, 4}, {5.05, 4}};
+  const std::vector<Room> narrow = small_rooms.LeftoverRooms(g, {left, right_mid});
+  ASSERT_EQ(narrow.size(), 1u);
+  EXPECT_TRUE(PointInRing(narrow[0].polygon, {9.65, 2.0}));
   // Off: nothing.
   GridRoomsOptions off;
   off.leftover_rooms = false;

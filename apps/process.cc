@@ -346,7 +346,7 @@ ProcessOutcome ProcessSequence(const ProcessArgs& args, std::ostream& progress,
              << " scans";
     if (!skipped.empty()) progress << " (" << skipped.size() << " unreadable, skipped)";
     progress << ", explored " << Fixed(report.explored_area_m2, 1) << " m^2, "
-             << report.rooms.size() << " rooms (" << rooms_3d << " closed in 3D, "
+             << CountRoomsOfTheirOwn(report.rooms) << " rooms (" << rooms_3d << " closed in 3D, "
              << report.scans_3d << " scans on 3D goals), dense model " << report.dense_points
              << " points";
     if (out.near_returns_dropped)

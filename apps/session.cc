@@ -262,7 +262,7 @@ void Session::WriteRoomsFigure() {
   io::ExplorationFigure fig;
   char title[200];
   std::snprintf(title, sizeof(title), "%s - rooms after scan %d: %zu", session_.name.c_str(),
-                report_.scans, e.rooms().size());
+                report_.scans, CountRoomsOfTheirOwn(e.rooms()));
   fig.title = title;
   fig.context_boxes = session_.context_boxes;
   fig.explored = e.exploration_polygon().Regions();

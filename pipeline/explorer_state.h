@@ -89,6 +89,9 @@ struct ExplorerState {
   // The same for the final pass over the whole grid (run again only when they changed).
   std::size_t final_walls_revision = static_cast<std::size_t>(-1);
   double final_area_m2 = -1.0;
+  // ... and of the corridor merge at the end (it runs again only if they changed).
+  std::size_t merge_walls_revision = static_cast<std::size_t>(-1);
+  double merge_area_m2 = -1.0;
   Vec2 robot_xy = Vec2::Zero();
   int active_room = -1;
   bool pending_3d_goal = false;       // the last decision was a 3D goal of active_room

@@ -227,7 +227,15 @@ class RoomsMode : public ModePolicy {
   // The map is complete and every room has had its 3D phase: the stretches of one
   // corridor, announced one by one as the robot went, become one room under the lowest
   // id; the others keep their record and name the room they joined.
+  // (A recorded sequence may go on after a decision without frontiers: the merge runs
+  // again only once the map has changed.)
   void MergeRoomsFoundInPieces(const ModeStages& st, ExplorerState* s, Decision* d) const {
+    const double area_m2 = s->ep.AreaM2();
+    if (s->walls.revision() == s->merge_walls_revision &&
+        std::abs(area_m2 - s->merge_area_m2) < 0.01)
+      return;
+    s->merge_walls_revision = s->walls.revision();
+    s->merge_area_m2 = area_m2;
     for (const RoomMerge& m : st.grid_room_detector.CorridorStretches(s->grid, s->rooms)) {
       Room& keeper = s->rooms[static_cast<std::size_t>(m.rooms.front())];
       std::string merged;
@@ -235,6 +243,9 @@ class RoomsMode : public ModePolicy {
         Room& r = s->rooms[static_cast<std::size_t>(m.rooms[i])];
         r.merged_into = keeper.id;
         merged += (i > 1 ? ", " : "") + std::to_string(r.id);
+        // Rooms merged into it before now belong to the keeper (no chains).
+        for (Room& earlier : s->rooms)
+          if (earlier.merged_into == r.id) earlier.merged_into = keeper.id;
       }
       SetRoomPolygon(m.polygon, m.area_m2, &keeper);
       char why[160];

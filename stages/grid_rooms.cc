@@ -563,7 +563,7 @@ std::vector<Room> GridRoomDetector::LeftoverRooms(const OccupancyGrid& grid,
   // A passage the robot can drive (a cell its radius from the patch's edge), not a sliver
   // along a room's outline; no more than half a door.
   const float min_clearance = static_cast<float>(
-      std::min(0.5 * DoorWidthM(), grid.options().robot_radius_m) / res);
+      std::max(res, std::min(0.5 * DoorWidthM(), grid.options().robot_radius_m)) / res);
   for (int k = 1; k < n; ++k) {
     if (stats(k, cv::CC_STAT_AREA) < min_cells || peak[static_cast<std::size_t>(k)] < min_clearance)
       continue;  // a sliver along a room's edge, or a corner
@@ -618,11 +618,17 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
   // Seams: the free cells of room a within 3 cells of room b along x or y (over free
   // cells in no room: the outlines of neighbours leave a gap), and b's of a.
   constexpr int kSeamCells = 3;
-  struct Seam {
-    cv::Rect box;  // of its cells
-    int cells = 0;
+  // Whether pooled cell (x, y) holds a wall (with walls_only false, any obstacle).
+  auto WallIn = [&](int x, int y) {
+    for (int gy = y * f; gy < std::min(gh, (y + 1) * f); ++gy)
+      for (int gx = x * f; gx < std::min(gw, (x + 1) * f); ++gx) {
+        const std::uint8_t fl = grid.Flags(CellIndex{gx, gy});
+        if (options_.walls_only ? (fl & OccupancyGrid::kWall) : (fl & OccupancyGrid::kOccupied))
+          return true;
+      }
+    return false;
   };
-  std::map<std::pair<int, int>, Seam> seams;
+  std::map<std::pair<int, int>, std::vector<cv::Point>> seam_cells;  // per pair, a < b
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -641,38 +647,65 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
         }
       std::sort(touched, touched + 4);
       for (int k = 0; k < 4; ++k)
-        if (touched[k] >= 0 && (k == 0 || touched[k] != touched[k - 1])) {
-          Seam& s = seams[{std::min(a, touched[k]), std::max(a, touched[k])}];
-          s.box = s.cells == 0 ? cv::Rect(x, y, 1, 1) : (s.box | cv::Rect(x, y, 1, 1));
-          ++s.cells;
-        }
+        if (touched[k] >= 0 && (k == 0 || touched[k] != touched[k - 1]))
+          seam_cells[{std::min(a, touched[k]), std::max(a, touched[k])}].emplace_back(x, y);
     }
-  // Two rooms are stretches of one corridor when the seam between them (its width: the
-  // diagonal of its cells' box) is wider than a door, spans each one's whole width there
-  // (neither widens beyond it within the seam's width: a room open onto a corridor is
-  // wider than the corridor next to it), and each covers merge_min_elongation times the
-  // seam's width squared.
-  // (The widest door Algorithm 1 closes a loop across: lambda, or a gap between collinear
-  // walls.)
+  // Two rooms are stretches of one corridor when an opening between them (a connected
+  // piece of their seam: two doors are two openings; its width is its extent along the
+  // seam, the longer side of its box) is wider than a door, spans each one's whole width
+  // there (neither widens beyond it within the opening's width: a room open onto a
+  // corridor is wider than the corridor next to it), and each covers
+  // merge_min_elongation times the opening's width squared. (The widest door Algorithm 1
+  // closes a loop across: the door width, or a gap between collinear walls.)
   const double door_cells = std::max(DoorWidthM(), rooms_.collinear_door_m) / res;
   std::vector<std::tuple<int, int, double>> joins;
-  for (const auto& [pair, seam] : seams) {
-    const double width = std::hypot(seam.box.width, seam.box.height);
-    if (width <= door_cells) continue;
-    bool corridor = true;
-    for (const int r : {pair.first, pair.second}) {
-      if (free_cells[static_cast<std::size_t>(r)] < kappa * width * width) corridor = false;
+  // An opening's length along the seam: the longer side of its box, or for a slanting one
+  // (across a corridor's bend) the box's diagonal less the seam's thickness.
+  auto OpeningCells = [](const cv::Rect& o) {
+    return std::max<double>(std::max(o.width, o.height), std::hypot(o.width, o.height) - kSeamCells);
+  };
+  auto stretches_of_one_corridor = [&](int ra, int rb, const cv::Rect& opening) {
+    const double width = OpeningCells(opening);
+    if (width <= door_cells) return false;
+    for (const int r : {ra, rb}) {
+      if (free_cells[static_cast<std::size_t>(r)] < kappa * width * width) return false;
       const int reach = static_cast<int>(std::ceil(width));
-      const cv::Rect near = (seam.box + cv::Size(2 * reach, 2 * reach) - cv::Point(reach, reach)) &
+      const cv::Rect near = (opening + cv::Size(2 * reach, 2 * reach) - cv::Point(reach, reach)) &
                             cv::Rect(0, 0, w, h);
       float peak = 0.0f;
-      for (int y = near.y; y < near.y + near.height && corridor; ++y)
+      for (int y = near.y; y < near.y + near.height; ++y)
         for (int x = near.x; x < near.x + near.width; ++x)
           if (owner(y, x) == r) peak = std::max(peak, clearance(y, x));
-      if (peak > 0.5 * width * (1.0 + tau)) corridor = false;
-      if (!corridor) break;
+      if (peak > 0.5 * width * (1.0 + tau)) return false;
     }
-    if (corridor) joins.emplace_back(pair.first, pair.second, width * res);
+    return true;
+  };
+  for (const auto& [pair, cells] : seam_cells) {
+    cv::Rect box(cells.front(), cv::Size(1, 1));
+    for (const cv::Point& c : cells) box |= cv::Rect(c, cv::Size(1, 1));
+    // Its cells, joined across what is neither free nor a wall (furniture standing in the
+    // opening, space behind it no scan saw): a wall between two doors splits it.
+    cv::Mat1b seam(box.size(), static_cast<unsigned char>(0));
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x)
+        if (!free_mask(box.y + y, box.x + x) && !WallIn(box.x + x, box.y + y)) seam(y, x) = 255;
+    for (const cv::Point& c : cells) seam(c - box.tl()) = 255;
+    cv::Mat1i piece, stats;
+    cv::Mat1d centroids;
+    const int n_pieces = cv::connectedComponentsWithStats(seam, piece, stats, centroids, 8);
+    std::vector<cv::Rect> opening_of(static_cast<std::size_t>(n_pieces));
+    for (const cv::Point& c : cells) {
+      cv::Rect& o = opening_of[static_cast<std::size_t>(piece(c - box.tl()))];
+      o = o.empty() ? cv::Rect(c, cv::Size(1, 1)) : (o | cv::Rect(c, cv::Size(1, 1)));
+    }
+    double widest_m = 0.0;
+    for (int k = 1; k < n_pieces; ++k) {
+      const cv::Rect& opening = opening_of[static_cast<std::size_t>(k)];
+      if (opening.empty()) continue;
+      if (stretches_of_one_corridor(pair.first, pair.second, opening))
+        widest_m = std::max(widest_m, OpeningCells(opening) * res);
+    }
+    if (widest_m > 0.0) joins.emplace_back(pair.first, pair.second, widest_m);
   }
   std::vector<int> parent(static_cast<std::size_t>(n_rooms));
   for (int r = 0; r < n_rooms; ++r) parent[static_cast<std::size_t>(r)] = r;
@@ -694,32 +727,36 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
     if (groups.count(find(r))) groups[find(r)].push_back(r);
   // The union of `members`' outlines, seams closed; none when it is not one outline or
   // would close around a block of rooms (a room's polygon has no holes).
+  std::vector<char> member(static_cast<std::size_t>(n_rooms), 0);
   auto merged = [&](const std::vector<int>& members, RoomMerge* m) {
+    std::fill(member.begin(), member.end(), 0);
     cv::Rect box;
     for (std::size_t i = 0; i < members.size(); ++i) {
-      const Room& r = rooms[static_cast<std::size_t>(members[i])];
-      const Vec2 lo = (r.bbox.min() - origin) / res, hi = (r.bbox.max() - origin) / res;
-      const cv::Rect b(cv::Point(static_cast<int>(std::floor(lo.x())) - kSeamCells,
-                                 static_cast<int>(std::floor(lo.y())) - kSeamCells),
-                       cv::Point(static_cast<int>(std::ceil(hi.x())) + kSeamCells + 1,
-                                 static_cast<int>(std::ceil(hi.y())) + kSeamCells + 1));
-      box = i == 0 ? b : (box | b);
+      member[static_cast<std::size_t>(members[i])] = 1;
+      for (const Vec2& v : rooms[static_cast<std::size_t>(members[i])].polygon) {
+        const Vec2 p = (v - origin) / res;
+        const cv::Rect b(static_cast<int>(std::lround(p.x())) - kSeamCells,
+                         static_cast<int>(std::lround(p.y())) - kSeamCells, 2 * kSeamCells + 1,
+                         2 * kSeamCells + 1);
+        box = box.empty() ? b : (box | b);
+      }
     }
     box &= cv::Rect(0, 0, w, h);
     if (box.empty()) return false;
-    cv::Mat1b mask(box.size(), static_cast<unsigned char>(0));
+    cv::Mat1b mask(box.size(), static_cast<unsigned char>(0)), others(box.size(), static_cast<unsigned char>(0));
     for (int y = 0; y < box.height; ++y)
       for (int x = 0; x < box.width; ++x) {
         const int r = owner(box.y + y, box.x + x);
-        if (r >= 0 && std::find(members.begin(), members.end(), r) != members.end())
-          mask(y, x) = 255;
+        if (r >= 0) (member[static_cast<std::size_t>(r)] ? mask : others)(y, x) = 255;
       }
     // (Outside the box is empty: OpenCV's default border would let the erosion keep the
-    // dilation's band along the box's edge.)
+    // dilation's band along the box's edge.) The closing fills the seams, not the
+    // neighbours' cells.
     cv::morphologyEx(mask, mask, cv::MORPH_CLOSE,
                      cv::getStructuringElement(cv::MORPH_RECT,
                                                cv::Size(2 * kSeamCells + 1, 2 * kSeamCells + 1)),
                      cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    mask.setTo(0, others);
     if (EnclosesRoomSized(mask, MinAreaM2() / (res * res))) return false;
     m->polygon = Outline(mask, origin + res * Vec2(box.x, box.y), res, options_.simplify_cells);
     if (m->polygon.empty()) return false;
@@ -745,7 +782,8 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
       return free_cells[static_cast<std::size_t>(a)] < free_cells[static_cast<std::size_t>(b)] ||
              (free_cells[static_cast<std::size_t>(a)] == free_cells[static_cast<std::size_t>(b)] && a < b);
     });
-    for (std::size_t k = 0; k < by_area.size() && members.size() > 2; ++k) {
+    constexpr std::size_t kMaxTries = 8;  // each try rasterises the group once
+    for (std::size_t k = 0; k < by_area.size() && k < kMaxTries && members.size() > 2; ++k) {
       std::vector<int> rest;
       for (int r : members)
         if (r != by_area[k]) rest.push_back(r);

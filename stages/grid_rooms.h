@@ -82,12 +82,13 @@ struct GridRoomsOptions {
   bool leftover_rooms = true;
   // At the end, neighbouring rooms that are stretches of one corridor become one
   // (CorridorStretches; online, the window and the rooms known by then cut a corridor
-  // into the stretches seen at the time): the seam between them is wider than a door (λ,
-  // or rooms.collinear_door_m where it is wider: Algorithm 1 closes loops across both) and
-  // spans each one's whole width (within the seam's width of it, neither's clearance
-  // exceeds (1 + merge_max_widening) x half the seam: a room open onto a corridor is
+  // into the stretches seen at the time): an opening between them (a connected piece of
+  // their seam; two doors are two openings) is wider than a door (the door width, or
+  // rooms.collinear_door_m where it is wider: Algorithm 1 closes loops across both) and
+  // spans each one's whole width (within the opening's width of it, neither's clearance
+  // exceeds (1 + merge_max_widening) x half the opening: a room open onto a corridor is
   // wider than its opening, a hall opens up), and each covers at least
-  // merge_min_elongation x the seam's width squared (a corridor runs on; a short stub
+  // merge_min_elongation x the opening's width squared (a corridor runs on; a short stub
   // does not count). 0 = never merge. Measured on the 20 IPA maps (plain / furnished P
   // and R; mean IoU): 3 and 0.2: P 0.951 / 0.946, R 0.939 / 0.900, IoU 0.864 / 0.815
   // (no merging: 0.951 / 0.945, 0.938 / 0.898, 0.865 / 0.815). Looser ones, measured on
@@ -122,7 +123,7 @@ struct RoomMerge {
   std::vector<int> rooms;
   Ring2 polygon;
   double area_m2 = 0.0;
-  double opening_m = 0.0;  // the narrowest seam that joined two of them
+  double opening_m = 0.0;  // the narrowest opening that joined two of them
 };
 
 class GridRoomDetector {
@@ -158,8 +159,9 @@ class GridRoomDetector {
 
   // At the end of the exploration: the groups of `rooms` (those not merged already) that
   // are stretches of one corridor (see merge_min_elongation), each stretch joined to the
-  // next by a seam wider than a door; their merged outline (none for a group that would
-  // close around a block of rooms: a polygon has no holes).
+  // next by an opening wider than a door; their merged outline. A group that would close
+  // around a block of rooms (a polygon has no holes) is merged without its smallest
+  // stretch that opens the ring (up to 8 tried), or not at all.
   std::vector<RoomMerge> CorridorStretches(const OccupancyGrid& grid,
                                           const std::vector<Room>& rooms) const;
 

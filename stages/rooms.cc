@@ -115,6 +115,11 @@ void SetRoomPolygon(const Ring2& ring, double area_m2, Room* room) {
   room->cuboid.max().head<2>() = room->bbox.max();
 }
 
+std::size_t CountRoomsOfTheirOwn(const std::vector<Room>& rooms) {
+  return static_cast<std::size_t>(std::count_if(
+      rooms.begin(), rooms.end(), [](const Room& r) { return r.merged_into < 0; }));
+}
+
 const char* ToString(Room::Source s) {
   switch (s) {
     case Room::Source::kWallLoop: return "wall_loop";

@@ -72,6 +72,8 @@ struct Room {
 
 // Sets a room's polygon, area, box and its cuboid's footprint (the cuboid's height stays).
 void SetRoomPolygon(const Ring2& ring, double area_m2, Room* room);
+// How many of `rooms` are rooms of their own (not merged into another).
+std::size_t CountRoomsOfTheirOwn(const std::vector<Room>& rooms);
 
 class RoomDetector {
  public:

@@ -356,6 +356,37 @@ TEST(GridRoomsTest, TheStretchesOfOneCorridorAreMergedAndRoomsOpenOntoItAreNot) 
   EXPECT_TRUE(GridRoomDetector(off, RoomsOptions{}).CorridorStretches(g, rooms).empty());
 }
 
+// An office, 11 x 4 m, behind two 0.9 m doors 2 m apart onto a 2 m corridor found in
+// two 30 m stretches: each door is an opening of its own, no wider than a door, so the office
+// stays a room; the stretches are merged. (Ids differ from the rooms' places in the list.)
+TEST(GridRoomsTest, ARoomWithTwoDoorsOntoACorridorIsNotMergedIntoIt) {
+  OccupancyGrid g(GridOptions{});
+  const Ring2 west = {{0, 0}, {30, 0}, {30, 2}, {0, 2}}, east = {{30, 0}, {60, 0}, {60, 2}, {30, 2}};
+  const Ring2 office = {{8, 2}, {19, 2}, {19, 6}, {8, 6}};
+  g.MarkExplored({west, east, office});
+  std::vector<Vec2> walls;
+  AddWall({0, 0}, {60, 0}, &walls);
+  AddWall({0, 0}, {0, 2}, &walls);
+  AddWall({60, 0}, {60, 2}, &walls);
+  // Doors at x in [10, 10.9] and [12.9, 13.8]: taken together, one 3.7 m opening, which
+  // the office's 44 m^2 (3 x 3.7^2 = 41) and clearance (2 m, under 1.2 x 1.85) pass.
+  AddWall({0, 2}, {10, 2}, &walls);
+  AddWall({10.9, 2}, {12.9, 2}, &walls);
+  AddWall({13.8, 2}, {60, 2}, &walls);
+  AddWall({8, 2}, {8, 6}, &walls);
+  AddWall({19, 2}, {19, 6}, &walls);
+  AddWall({8, 6}, {19, 6}, &walls);
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  const std::vector<Room> rooms = {RoomOf(7, office), RoomOf(5, east), RoomOf(3, west)};
+  const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, rooms);
+  ASSERT_EQ(merges.size(), 1u);
+  EXPECT_EQ(merges[0].rooms, (std::vector<int>{2, 1})) << "id 3 first, then id 5";
+  EXPECT_NEAR(merges[0].opening_m, 2.0, 0.3);
+  EXPECT_FALSE(PointInRing(merges[0].polygon, {13.5, 4.0})) << "the office is no corridor";
+}
+
 // A 2 m corridor around an 8 x 8 m block, found in four stretches: merged whole, it
 // would close around the block (a room's polygon has no holes), so its smallest stretch
 // stays a room of its own.

@@ -8,7 +8,6 @@
 #include <deque>
 #include <map>
 #include <tuple>
-#include <unordered_map>
 
 #include "stages/polygon.h"
 #include "stages/ring.h"
@@ -72,6 +71,17 @@ Ring2 Outline(const cv::Mat1b& region, const Vec2& corner, double res, double si
   return {};
 }
 
+// A ring's vertices as image points (cells of `res`, cell (0, 0)'s corner at `origin`).
+std::vector<cv::Point> ToPixels(const Ring2& ring, const Vec2& origin, double res) {
+  std::vector<cv::Point> pts;
+  pts.reserve(ring.size());
+  for (const Vec2& v : ring) {
+    const Vec2 p = (v - origin) / res;
+    pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+  }
+  return pts;
+}
+
 // A w x h image of cells of `res` (cell (0, 0)'s corner at `origin`), 1 inside any of
 // `rooms` (those reaching into it), 0 elsewhere.
 cv::Mat1b RoomMask(const std::vector<Room>& rooms, const Vec2& origin, double res, int w, int h) {
@@ -79,11 +89,7 @@ cv::Mat1b RoomMask(const std::vector<Room>& rooms, const Vec2& origin, double re
   cv::Mat1b mask(h, w, static_cast<unsigned char>(0));
   for (const Room& r : rooms) {
     if (!r.bbox.isEmpty() && !r.bbox.intersects(image_box)) continue;
-    std::vector<cv::Point> pts;
-    for (const Vec2& v : r.polygon) {
-      const Vec2 p = (v - origin) / res;
-      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-    }
+    const std::vector<cv::Point> pts = ToPixels(r.polygon, origin, res);
     if (pts.size() >= 3) cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, 1);
   }
   return mask;
@@ -104,7 +110,6 @@ bool EnclosesRoomSized(const cv::Mat1b& mask, double min_cells) {
     if (stats(k, cv::CC_STAT_AREA) >= min_cells) return true;
   return false;
 }
-
 
 // Union-find over basins (one per clearance peak), with each set's highest clearance,
 // size and seed: the peak cell it grew from. Kept per basin, not per cell, so that the
@@ -436,11 +441,7 @@ void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::v
   const int w = x1 - x0, h = y1 - y0;
   if (w < 3 || h < 3) return;
   const Vec2 origin = grid.origin_world() + res * Vec2(x0, y0);
-  std::vector<cv::Point> pts;
-  for (const Vec2& v : room->polygon) {
-    const Vec2 p = (v - origin) / res;
-    pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-  }
+  const std::vector<cv::Point> pts = ToPixels(room->polygon, origin, res);
   cv::Mat1b inside(h, w, static_cast<unsigned char>(0));
   cv::fillPoly(inside, std::vector<std::vector<cv::Point>>{pts}, 255);
   // Distance of every cell to the room (0 inside): a dilation by `reach` in O(cells).
@@ -604,20 +605,12 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
   cv::Mat1i owner(h, w, -1);
   for (int r = 0; r < n_rooms; ++r) {
     if (rooms[r].merged_into >= 0 || rooms[r].polygon.size() < 3) continue;
-    std::vector<cv::Point> pts;
-    for (const Vec2& v : rooms[r].polygon) {
-      const Vec2 p = (v - origin) / res;
-      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-    }
-    cv::fillPoly(owner, std::vector<std::vector<cv::Point>>{pts}, r);
+    cv::fillPoly(owner, std::vector<std::vector<cv::Point>>{ToPixels(rooms[r].polygon, origin, res)}, r);
   }
   std::vector<int> free_cells(static_cast<std::size_t>(n_rooms), 0);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
       if (owner(y, x) >= 0 && free_mask(y, x)) ++free_cells[static_cast<std::size_t>(owner(y, x))];
-  // Seams: the free cells of room a within 3 cells of room b along x or y (over free
-  // cells in no room: the outlines of neighbours leave a gap), and b's of a.
-  constexpr int kSeamCells = 3;
   // Whether pooled cell (x, y) holds a wall (with walls_only false, any obstacle).
   auto WallIn = [&](int x, int y) {
     for (int gy = y * f; gy < std::min(gh, (y + 1) * f); ++gy)
@@ -628,6 +621,9 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
       }
     return false;
   };
+  // Seams: the free cells of room a within 3 cells of room b along x or y (over free
+  // cells in no room: the outlines of neighbours leave a gap), and b's of a.
+  constexpr int kSeamCells = 3;
   std::map<std::pair<int, int>, std::vector<cv::Point>> seam_cells;  // per pair, a < b
   const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
   for (int y = 0; y < h; ++y)
@@ -651,8 +647,8 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
           seam_cells[{std::min(a, touched[k]), std::max(a, touched[k])}].emplace_back(x, y);
     }
   // Two rooms are stretches of one corridor when an opening between them (a connected
-  // piece of their seam: two doors are two openings; its width is its extent along the
-  // seam, the longer side of its box) is wider than a door, spans each one's whole width
+  // piece of their seam: two doors are two openings; its width is OpeningCells) is wider
+  // than a door, spans each one's whole width
   // there (neither widens beyond it within the opening's width: a room open onto a
   // corridor is wider than the corridor next to it), and each covers
   // merge_min_elongation times the opening's width squared. (The widest door Algorithm 1
@@ -716,15 +712,14 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
     return i;
   };
   for (const auto& [a, b, width_m] : joins) parent[static_cast<std::size_t>(find(a))] = find(b);
-  std::map<int, std::vector<int>> groups;
-  std::map<int, double> narrowest;  // per group: the narrowest seam that joined it
+  std::map<int, double> narrowest;  // per group's root: the narrowest opening that joined it
   for (const auto& [a, b, width_m] : joins) {
-    groups[find(a)];
     auto [it, fresh] = narrowest.emplace(find(a), width_m);
     if (!fresh) it->second = std::min(it->second, width_m);
   }
+  std::map<int, std::vector<int>> groups;  // per root: its rooms
   for (int r = 0; r < n_rooms; ++r)
-    if (groups.count(find(r))) groups[find(r)].push_back(r);
+    if (narrowest.count(find(r))) groups[find(r)].push_back(r);
   // The union of `members`' outlines, seams closed; none when it is not one outline or
   // would close around a block of rooms (a room's polygon has no holes).
   std::vector<char> member(static_cast<std::size_t>(n_rooms), 0);
@@ -733,11 +728,8 @@ std::vector<RoomMerge> GridRoomDetector::CorridorStretches(const OccupancyGrid& 
     cv::Rect box;
     for (std::size_t i = 0; i < members.size(); ++i) {
       member[static_cast<std::size_t>(members[i])] = 1;
-      for (const Vec2& v : rooms[static_cast<std::size_t>(members[i])].polygon) {
-        const Vec2 p = (v - origin) / res;
-        const cv::Rect b(static_cast<int>(std::lround(p.x())) - kSeamCells,
-                         static_cast<int>(std::lround(p.y())) - kSeamCells, 2 * kSeamCells + 1,
-                         2 * kSeamCells + 1);
+      for (const cv::Point& p : ToPixels(rooms[static_cast<std::size_t>(members[i])].polygon, origin, res)) {
+        const cv::Rect b(p.x - kSeamCells, p.y - kSeamCells, 2 * kSeamCells + 1, 2 * kSeamCells + 1);
         box = box.empty() ? b : (box | b);
       }
     }

@@ -292,10 +292,21 @@ TEST(GridRoomsTest, ARoomIsGrownOverTheWardrobeInItsCornerAndNotIntoTheNextRoom)
   EXPECT_EQ(kept.polygon, right.polygon);
 }
 
-// Walls along the segment a-b (both bands see them), every 2 cm.
-void AddWall(const Vec2& a, const Vec2& b, std::vector<Vec2>* walls) {
-  const int n = static_cast<int>(std::ceil((b - a).norm() / 0.02));
-  for (int k = 0; k <= n; ++k) walls->push_back(a + (b - a) * (static_cast<double>(k) / n));
+// A grid with `explored` seen and walls along each segment (both bands see them, a return
+// every 2 cm).
+OccupancyGrid GridWithWalls(const std::vector<Ring2>& explored,
+                            const std::vector<std::pair<Vec2, Vec2>>& segments) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored(explored);
+  std::vector<Vec2> walls;
+  for (const auto& [a, b] : segments) {
+    const int n = static_cast<int>(std::ceil((b - a).norm() / 0.02));
+    for (int k = 0; k <= n; ++k) walls.push_back(a + (b - a) * (static_cast<double>(k) / n));
+  }
+  g.MarkOccupied(walls);
+  g.MarkWalls(walls);
+  g.UpdateTraversable();
+  return g;
 }
 Room RoomOf(int id, const Ring2& polygon) {
   Room r;
@@ -310,31 +321,27 @@ Room RoomOf(int id, const Ring2& polygon) {
 // room behind a 0.9 m door (x in [10, 14]); at its east end a hall, 8 x 10 m, that the
 // corridor opens into over its full width.
 TEST(GridRoomsTest, TheStretchesOfOneCorridorAreMergedAndRoomsOpenOntoItAreNot) {
-  OccupancyGrid g(GridOptions{});
   const Ring2 west = {{0, 4}, {9, 4}, {9, 6}, {0, 6}}, east = {{9, 4}, {20, 4}, {20, 6}, {9, 6}};
   const Ring2 cubicle = {{2, 0}, {5, 0}, {5, 4}, {2, 4}}, office = {{10, 0}, {14, 0}, {14, 4}, {10, 4}};
   const Ring2 hall = {{20, 0}, {28, 0}, {28, 10}, {20, 10}};
-  g.MarkExplored({west, east, cubicle, office, hall});
-  std::vector<Vec2> walls;
-  AddWall({0, 6}, {20, 6}, &walls);   // the corridor's north wall
-  AddWall({0, 4}, {0, 6}, &walls);    // its west end
-  AddWall({0, 4}, {2, 4}, &walls);    // its south wall, open over the cubicle
-  AddWall({5, 4}, {11.5, 4}, &walls);  // ... and a 0.9 m door into the office
-  AddWall({12.4, 4}, {20, 4}, &walls);
-  AddWall({2, 0}, {2, 4}, &walls);
-  AddWall({5, 0}, {5, 4}, &walls);
-  AddWall({2, 0}, {5, 0}, &walls);
-  AddWall({10, 0}, {14, 0}, &walls);
-  AddWall({10, 0}, {10, 4}, &walls);
-  AddWall({14, 0}, {14, 4}, &walls);
-  AddWall({20, 0}, {20, 4}, &walls);  // the hall, open at x = 20 over y in [4, 6]
-  AddWall({20, 6}, {20, 10}, &walls);
-  AddWall({20, 0}, {28, 0}, &walls);
-  AddWall({20, 10}, {28, 10}, &walls);
-  AddWall({28, 0}, {28, 10}, &walls);
-  g.MarkOccupied(walls);
-  g.MarkWalls(walls);
-  g.UpdateTraversable();
+  const OccupancyGrid g = GridWithWalls({west, east, cubicle, office, hall}, {
+       {Vec2(0, 6), Vec2(20, 6)},  // the corridor's north wall
+       {Vec2(0, 4), Vec2(0, 6)},  // its west end
+       {Vec2(0, 4), Vec2(2, 4)},  // its south wall, open over the cubicle
+       {Vec2(5, 4), Vec2(11.5, 4)},  // ... and a 0.9 m door into the office
+       {Vec2(12.4, 4), Vec2(20, 4)},
+       {Vec2(2, 0), Vec2(2, 4)},
+       {Vec2(5, 0), Vec2(5, 4)},
+       {Vec2(2, 0), Vec2(5, 0)},
+       {Vec2(10, 0), Vec2(14, 0)},
+       {Vec2(10, 0), Vec2(10, 4)},
+       {Vec2(14, 0), Vec2(14, 4)},
+       {Vec2(20, 0), Vec2(20, 4)},  // the hall, open at x = 20 over y in [4, 6]
+       {Vec2(20, 6), Vec2(20, 10)},
+       {Vec2(20, 0), Vec2(28, 0)},
+       {Vec2(20, 10), Vec2(28, 10)},
+       {Vec2(28, 0), Vec2(28, 10)},
+  });
   const std::vector<Room> rooms = {RoomOf(0, west), RoomOf(1, cubicle), RoomOf(2, office),
                                    RoomOf(3, east), RoomOf(4, hall)};
   const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, rooms);
@@ -360,25 +367,21 @@ TEST(GridRoomsTest, TheStretchesOfOneCorridorAreMergedAndRoomsOpenOntoItAreNot) 
 // two 30 m stretches: each door is an opening of its own, no wider than a door, so the office
 // stays a room; the stretches are merged. (Ids differ from the rooms' places in the list.)
 TEST(GridRoomsTest, ARoomWithTwoDoorsOntoACorridorIsNotMergedIntoIt) {
-  OccupancyGrid g(GridOptions{});
   const Ring2 west = {{0, 0}, {30, 0}, {30, 2}, {0, 2}}, east = {{30, 0}, {60, 0}, {60, 2}, {30, 2}};
   const Ring2 office = {{8, 2}, {19, 2}, {19, 6}, {8, 6}};
-  g.MarkExplored({west, east, office});
-  std::vector<Vec2> walls;
-  AddWall({0, 0}, {60, 0}, &walls);
-  AddWall({0, 0}, {0, 2}, &walls);
-  AddWall({60, 0}, {60, 2}, &walls);
-  // Doors at x in [10, 10.9] and [12.9, 13.8]: taken together, one 3.7 m opening, which
-  // the office's 44 m^2 (3 x 3.7^2 = 41) and clearance (2 m, under 1.2 x 1.85) pass.
-  AddWall({0, 2}, {10, 2}, &walls);
-  AddWall({10.9, 2}, {12.9, 2}, &walls);
-  AddWall({13.8, 2}, {60, 2}, &walls);
-  AddWall({8, 2}, {8, 6}, &walls);
-  AddWall({19, 2}, {19, 6}, &walls);
-  AddWall({8, 6}, {19, 6}, &walls);
-  g.MarkOccupied(walls);
-  g.MarkWalls(walls);
-  g.UpdateTraversable();
+  const OccupancyGrid g = GridWithWalls({west, east, office}, {
+       {Vec2(0, 0), Vec2(60, 0)},
+       {Vec2(0, 0), Vec2(0, 2)},
+       {Vec2(60, 0), Vec2(60, 2)},
+       // Doors at x in [10, 10.9] and [12.9, 13.8]: taken together, one 3.7 m opening, which
+       // the office's 44 m^2 (3 x 3.7^2 = 41) and clearance (2 m, under 1.2 x 1.85) pass.
+       {Vec2(0, 2), Vec2(10, 2)},
+       {Vec2(10.9, 2), Vec2(12.9, 2)},
+       {Vec2(13.8, 2), Vec2(60, 2)},
+       {Vec2(8, 2), Vec2(8, 6)},
+       {Vec2(19, 2), Vec2(19, 6)},
+       {Vec2(8, 6), Vec2(19, 6)},
+  });
   const std::vector<Room> rooms = {RoomOf(7, office), RoomOf(5, east), RoomOf(3, west)};
   const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, rooms);
   ASSERT_EQ(merges.size(), 1u);
@@ -391,22 +394,18 @@ TEST(GridRoomsTest, ARoomWithTwoDoorsOntoACorridorIsNotMergedIntoIt) {
 // would close around the block (a room's polygon has no holes), so its smallest stretch
 // stays a room of its own.
 TEST(GridRoomsTest, ACorridorAroundABlockIsNotMergedIntoARing) {
-  OccupancyGrid g(GridOptions{});
   const Ring2 south = {{0, 0}, {12, 0}, {12, 2}, {0, 2}}, north = {{0, 10}, {12, 10}, {12, 12}, {0, 12}};
   const Ring2 west = {{0, 2}, {2, 2}, {2, 10}, {0, 10}}, east = {{10, 2}, {12, 2}, {12, 10}, {10, 10}};
-  g.MarkExplored({south, north, west, east});
-  std::vector<Vec2> walls;
-  AddWall({0, 0}, {12, 0}, &walls);
-  AddWall({0, 12}, {12, 12}, &walls);
-  AddWall({0, 0}, {0, 12}, &walls);
-  AddWall({12, 0}, {12, 12}, &walls);
-  AddWall({2, 2}, {10, 2}, &walls);
-  AddWall({2, 10}, {10, 10}, &walls);
-  AddWall({2, 2}, {2, 10}, &walls);
-  AddWall({10, 2}, {10, 10}, &walls);
-  g.MarkOccupied(walls);
-  g.MarkWalls(walls);
-  g.UpdateTraversable();
+  const OccupancyGrid g = GridWithWalls({south, north, west, east}, {
+       {Vec2(0, 0), Vec2(12, 0)},
+       {Vec2(0, 12), Vec2(12, 12)},
+       {Vec2(0, 0), Vec2(0, 12)},
+       {Vec2(12, 0), Vec2(12, 12)},
+       {Vec2(2, 2), Vec2(10, 2)},
+       {Vec2(2, 10), Vec2(10, 10)},
+       {Vec2(2, 2), Vec2(2, 10)},
+       {Vec2(10, 2), Vec2(10, 10)},
+  });
   const std::vector<Room> ring = {RoomOf(0, south), RoomOf(1, west), RoomOf(2, north), RoomOf(3, east)};
   const std::vector<RoomMerge> merges = Detector().CorridorStretches(g, ring);
   ASSERT_EQ(merges.size(), 1u);

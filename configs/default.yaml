@@ -36,7 +36,8 @@ sensor: scanner360
 # vectorize:
 
 # polygon: measurement polygon P_i and exploration polygon EP_i with its jump edges.
-#   corner_join_m, keep_unsegmented_points (true | false), min_jump_edge_m, min_area_m2,
+#   corner_join_m, keep_unsegmented_points (true | false), min_jump_edge_m,
+#   jump_chain_turn_deg (0 = only collinear jump pieces join), min_area_m2,
 #   tile_m (0 = EP in one piece)
 # polygon:
 
@@ -50,7 +51,7 @@ sensor: scanner360
 
 # nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.
 #   candidate_distance_m, search_step_m, search_max_m, k1, k2, visited_radius_m,
-#   min_path_m, closed_probe_m, min_open_fraction, fallback_radius_m, peek_gain_m,
+#   min_path_m, closed_probe_m, min_open_fraction, unreachable_retries, fallback_radius_m, peek_gain_m,
 #   unbacked_edge_m, exact_path_m
 # nbv2d:
 

@@ -316,7 +316,8 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     // that no return backs over a door's width is a frontier too.
     const std::size_t n_jump = edges.size();
     for (const JumpEdge& e :
-         UnbackedRealEdges(s_.ep.BoundaryEdges(), s_.grid, options_.nbv2d.unbacked_edge_m))
+         UnbackedRealEdges(s_.ep.BoundaryEdges(), s_.grid, options_.nbv2d.unbacked_edge_m,
+                           options_.polygon.jump_chain_turn_deg * M_PI / 180.0))
       if (!inside_done_room(e)) edges.push_back(e);
     if (edges.size() > n_jump) {
       d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable());

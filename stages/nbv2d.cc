@@ -43,6 +43,8 @@ void Nbv2dOptions::Validate() const {
   RequireOption(visited_radius_m >= 0.0, "nbv2d.visited_radius_m", "must be >= 0");
   RequireOption(min_path_m > 0.0, "nbv2d.min_path_m", "must be > 0");
   RequireOption(closed_probe_m > 0.0, "nbv2d.closed_probe_m", "must be > 0");
+  RequireOption(unreachable_retries >= 0 && unreachable_retries <= 100, "nbv2d.unreachable_retries",
+                "must be in [0, 100]");
   RequireOption(fallback_radius_m >= 0.0 && fallback_radius_m <= 100.0, "nbv2d.fallback_radius_m",
                 "must be in [0, 100] m");
   RequireOption(search_max_m <= 100.0, "nbv2d.search_max_m", "must be at most 100 m");
@@ -88,6 +90,7 @@ struct Nbv2d::Context {
   const OccupancyGrid& grid;
   const DistanceField& distances;
   const std::vector<Vec2>& visited_xy;
+  const std::vector<Vec2>& failed_xy;
   NearPlaces visited;
   NearPlaces failed;
   std::vector<char> open;
@@ -134,7 +137,17 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   // farther in or along the edge; failing those, the reachable cell nearest to the
   // first spot that is not spent and sees the edge's midpoint; failing that too, the
   // reachable spot nearest to the edge, if nearer than every past scan by peek_gain_m.
+  // A spot near a goal the robot gave up on is passed over in each search, so that an
+  // edge whose first spot turned out blocked (furniture seen late) gets another; after
+  // unreachable_retries such goals near the edge, it is spent.
   static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
+  // Goals given up near this edge (within reach of its first search): while at most
+  // unreachable_retries, the spots near them are passed over.
+  int failed_here = 0;
+  for (const Vec2& f : ctx.failed_xy)
+    failed_here += PointSegmentDistance(f, e) <=
+                   options_.candidate_distance_m + options_.search_max_m + options_.visited_radius_m;
+  const bool look_on = failed_here <= options_.unreachable_retries;
   bool any_traversable = false;
   for (double dist = options_.candidate_distance_m;
        dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
@@ -144,6 +157,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
       const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
       if (!grid.Traversable(grid.ToCell(p))) continue;
       any_traversable = true;
+      if (look_on && ctx.failed.Near(p)) continue;  // the robot could not get there
       bool exact = true;
       const double path = path_to(p, &exact);
       if (!std::isfinite(path)) continue;
@@ -187,7 +201,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         if (to_edge < peek_within_m) peeks.emplace_back(to_edge, w.row_order, p);
       }
       if (dd > best || (dd == best && w.row_order > best_order)) continue;
-      if (ctx.visited.Near(p)) continue;
+      if (ctx.visited.Near(p) || (look_on && ctx.failed.Near(p))) continue;
       if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
       bool exact = true;
       const double path = path_to(p, &exact);
@@ -243,8 +257,8 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
 
 std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, EdgeKind>>& boundary,
                                         const OccupancyGrid& grid, double min_length_m,
-                                        std::size_t max_samples, int* skipped) {
-  std::vector<JumpEdge> out;
+                                        double max_turn_rad, std::size_t max_samples,
+                                        int* skipped) {
   if (skipped) *skipped = 0;
   const double step = grid.resolution_m();
   auto backed = [&](const Vec2& p) {
@@ -254,27 +268,38 @@ std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, Ed
         if (grid.Occupied({c.ix + dx, c.iy + dy})) return true;
     return false;
   };
+  // Runs of unbacked samples, edge by edge, whatever their length: a door seen at a slant
+  // may end up as a bulge of short real edges, none a door wide on its own.
+  std::vector<Segment2> runs;
   std::size_t samples = 0;
   for (const auto& [e, kind] : boundary) {
-    if (kind != EdgeKind::kReal || e.length() < min_length_m) continue;
-    const int n = static_cast<int>(std::ceil(e.length() / step));
+    if (kind != EdgeKind::kReal || e.length() <= 0.0) continue;
+    const int n = std::max(1, static_cast<int>(std::ceil(e.length() / step)));
     if (samples + static_cast<std::size_t>(n) > max_samples) {
       if (skipped) ++*skipped;
       continue;
     }
     samples += static_cast<std::size_t>(n);
     // Sample i stands for [i, i + 1) / n of the edge; a run [first, i) of unbacked ones.
+    // A run to an end of the edge ends exactly at its vertex, so that it chains on.
+    auto at = [&](int i) { return i == 0 ? e.a : i == n ? e.b : Vec2(e.a + (static_cast<double>(i) / n) * (e.b - e.a)); };
     int first = -1;
     for (int i = 0; i <= n; ++i) {
       const bool open = i < n && !backed(e.a + ((i + 0.5) / n) * (e.b - e.a));
       if (open && first < 0) first = i;
       if (open || first < 0) continue;
-      const Vec2 a = e.a + (static_cast<double>(first) / n) * (e.b - e.a);
-      const Vec2 b = e.a + (static_cast<double>(i) / n) * (e.b - e.a);
-      if ((b - a).norm() >= min_length_m) out.push_back({{a, b}});
+      runs.push_back({at(first), at(i)});
       first = -1;
     }
   }
+  // A run long enough on its own stands as it is; the short ones are joined.
+  std::vector<JumpEdge> out;
+  std::vector<Segment2> short_runs;
+  for (const Segment2& r : runs)
+    if (r.length() >= min_length_m) out.push_back({r});
+    else short_runs.push_back(r);
+  for (const Segment2& chord : ChainedChords(short_runs, max_turn_rad, min_length_m))
+    out.push_back({chord});
   return out;
 }
 
@@ -287,6 +312,7 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
               grid,
               distances,
               visited,
+              failed,
               NearPlaces(visited, options_.visited_radius_m),
               NearPlaces(failed, options_.visited_radius_m),
               std::vector<char>(n),

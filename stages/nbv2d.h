@@ -39,6 +39,10 @@ struct Nbv2dOptions {
   // a wall line) are frontiers too, before the exploration may end. 0 = off.
   double unbacked_edge_m = 0.6;
   double min_open_fraction = 0.3;
+  // A jump edge whose spot the robot could not reach (a goal given up: furniture seen
+  // late blocks it) gets a spot elsewhere, away from the goals given up, this many times;
+  // then it is spent. 0 = spent at the first.
+  int unreachable_retries = 2;
   // Path lengths are computed exactly up to this far (m of path); a candidate beyond
   // first scores with a lower bound of its path (so an upper bound of its score), and its
   // path is computed only if that bound would make it the best. The choice is the same
@@ -59,6 +63,7 @@ struct Nbv2dOptions {
     v("min_path_m", min_path_m);
     v("closed_probe_m", closed_probe_m);
     v("min_open_fraction", min_open_fraction);
+    v("unreachable_retries", unreachable_retries);
     v("fallback_radius_m", fallback_radius_m);
     v("peek_gain_m", peek_gain_m);
     v("unbacked_edge_m", unbacked_edge_m);
@@ -122,12 +127,14 @@ double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m
 // seen at a grazing angle (the returns along the wall lie farther apart than the door is
 // wide, so the line claims the gap). Along each real edge of `boundary`, a sample per grid
 // cell is backed when an occupied cell lies within one cell of it; each run of unbacked
-// samples at least min_length_m long comes back as a jump edge (explored side on the
-// left, as the boundary runs). At most max_samples samples are looked at; past that the
-// rest of the boundary is skipped and *skipped (if given) counts its edges.
+// samples, chained across edges that meet turning by at most max_turn_rad (a door seen at
+// a slant is often a bulge of short edges), whose chord is at least min_length_m long comes
+// back as a jump edge (explored side on the left, as the boundary runs). At most
+// max_samples samples are looked at; past that the rest of the boundary is skipped and
+// *skipped (if given) counts its edges.
 std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, EdgeKind>>& boundary,
                                         const OccupancyGrid& grid, double min_length_m,
-                                        std::size_t max_samples = 4000000,
+                                        double max_turn_rad, std::size_t max_samples = 4000000,
                                         int* skipped = nullptr);
 
 // The angle at `c` of the triangle (c, e.a, e.b), in [0, pi].

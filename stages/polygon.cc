@@ -24,8 +24,6 @@ using CgalPolygon = CGAL::Polygon_2<K>;
 using CgalPolygonWithHoles = CGAL::Polygon_with_holes_2<K>;
 using CgalPolygonSet = CGAL::Polygon_set_2<K>;
 
-double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
 int Orientation(const Vec2& a, const Vec2& b, const Vec2& c) {
   const double v = Cross(b - a, c - a);
   const double scale = (b - a).norm() * (c - a).norm();
@@ -115,6 +113,8 @@ std::vector<Segment2> MeasurementPolygon::JumpEdges() const {
 void PolygonOptions::Validate() const {
   RequireOption(corner_join_m >= 0.0 && corner_join_m < 2.0, "polygon.corner_join_m", "must be in [0, 2)");
   RequireOption(min_jump_edge_m > 0.0, "polygon.min_jump_edge_m", "must be > 0");
+  RequireOption(jump_chain_turn_deg >= 0.0 && jump_chain_turn_deg < 90.0, "polygon.jump_chain_turn_deg",
+                "must be in [0, 90)");
   RequireOption(min_area_m2 > 0.0, "polygon.min_area_m2", "must be > 0");
   RequireOption(tile_m == 0.0 || (tile_m >= 1.0 && tile_m <= 1000.0), "polygon.tile_m",
                 "must be 0 (one piece) or in [1, 1000]");
@@ -591,64 +591,83 @@ double ExplorationPolygon::IntersectionAreaM2(const Ring2& ring) const {
   return area;
 }
 
-namespace {
-struct PointHash {
-  std::size_t operator()(const Vec2& p) const {
-    return std::hash<double>()(p.x()) * 1000003u ^ std::hash<double>()(p.y());
+std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double max_turn_rad,
+                                    double min_chord_m) {
+  std::unordered_map<Vec2, std::vector<int>, ExactPointHash, ExactPointEqual> starting_at;
+  for (std::size_t i = 0; i < pieces.size(); ++i) starting_at[pieces[i].a].push_back(static_cast<int>(i));
+  const double min_cos = std::cos(std::max(max_turn_rad, 1e-3));  // 0: collinear, to rounding
+  // The piece that piece i runs on into: the straightest one starting at its end.
+  std::vector<int> next(pieces.size(), -1);
+  std::vector<char> has_prev(pieces.size(), 0);
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const auto it = starting_at.find(pieces[i].b);
+    if (it == starting_at.end()) continue;
+    const Vec2 u = (pieces[i].b - pieces[i].a).normalized();
+    double best_cos = min_cos - 1e-9;
+    for (int j : it->second) {
+      if (j == static_cast<int>(i)) continue;
+      const double c = u.dot((pieces[j].b - pieces[j].a).normalized());
+      if (c > best_cos) {
+        best_cos = c;
+        next[i] = j;
+      }
+    }
   }
-};
-struct PointEqual {
-  bool operator()(const Vec2& a, const Vec2& b) const { return a.x() == b.x() && a.y() == b.y(); }
-};
-}  // namespace
+  // Two pieces may pick the same successor (a vertex where two chains meet): the
+  // straighter one keeps it, the other chain ends there.
+  std::vector<double> prev_cos(pieces.size(), -2.0);
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const int j = next[i];
+    if (j < 0) continue;
+    const double c = (pieces[i].b - pieces[i].a).normalized().dot((pieces[j].b - pieces[j].a).normalized());
+    if (c > prev_cos[j]) prev_cos[j] = c;
+  }
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const int j = next[i];
+    if (j < 0) continue;
+    const double c = (pieces[i].b - pieces[i].a).normalized().dot((pieces[j].b - pieces[j].a).normalized());
+    if (c < prev_cos[j] || has_prev[j]) next[i] = -1;  // one predecessor per piece
+    else has_prev[j] = 1;
+  }
+  std::vector<char> used(pieces.size(), 0);
+  std::vector<Segment2> out;
+  auto chain_from = [&](int first) {
+    int last = first;
+    for (int i = first; i >= 0 && !used[i]; i = next[i]) {
+      used[i] = 1;
+      last = i;
+    }
+    const Segment2 chord{pieces[first].a, pieces[last].b};
+    if (chord.length() >= min_chord_m) out.push_back(chord);
+  };
+  for (std::size_t i = 0; i < pieces.size(); ++i)
+    if (!has_prev[i]) chain_from(static_cast<int>(i));
+  for (std::size_t i = 0; i < pieces.size(); ++i)  // what is left lies on a closed loop
+    if (!used[i]) chain_from(static_cast<int>(i));
+  return out;
+}
 
 std::vector<JumpEdge> ExplorationPolygon::JumpEdges() const {
   // Jump pieces of the boundary, chained where one ends at the next's start and runs on
   // in the same direction: an edge cut by tile lines or by a collinear vertex is one edge.
+  // Two scans' jump edges across one door, seen from two places, may meet in a shallow V
+  // whose halves are both shorter than min_jump_edge_m: such short edges are joined where
+  // the direction turns by up to jump_chain_turn_deg, so that the door stays a frontier.
   std::vector<Segment2> pieces;
   impl_->ForEachBoundaryEdge([&](const std::pair<Segment2, EdgeKind>& e) {
     if (e.second == EdgeKind::kJump) pieces.push_back(e.first);
   });
-  std::unordered_map<Vec2, std::vector<int>, PointHash, PointEqual> starting_at;
-  for (std::size_t i = 0; i < pieces.size(); ++i) starting_at[pieces[i].a].push_back(static_cast<int>(i));
-  auto collinear = [&](int i, int j) {  // piece i, then piece j
-    const Vec2 u = pieces[i].b - pieces[i].a;
-    const Vec2 v = pieces[j].b - pieces[j].a;
-    return std::abs(Cross(u, v)) <= 1e-3 * u.norm() * v.norm() && u.dot(v) > 0;
-  };
-  std::vector<char> continues(pieces.size(), 0);  // some piece runs on into it
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    const auto it = starting_at.find(pieces[i].b);
-    if (it == starting_at.end()) continue;
-    for (int j : it->second)
-      if (j != static_cast<int>(i) && collinear(static_cast<int>(i), j)) continues[j] = 1;
-  }
-  std::vector<char> used(pieces.size(), 0);
+  // Straight edges first, as the paper has them; only the pieces too short to count on
+  // their own are joined across a turn, so that an edge that counts stays as it was.
+  const double min_m = impl_->options.min_jump_edge_m;
   std::vector<JumpEdge> out;
-  auto chain_from = [&](int first) {
-    used[first] = 1;
-    const Vec2 a = pieces[first].a;
-    int last = first;
-    for (;;) {
-      const auto it = starting_at.find(pieces[last].b);
-      int next = -1;
-      if (it != starting_at.end())
-        for (int j : it->second)
-          if (!used[j] && collinear(last, j)) {
-            next = j;
-            break;
-          }
-      if (next < 0) break;
-      used[next] = 1;
-      last = next;
-    }
-    const Vec2 b = pieces[last].b;
-    if ((b - a).norm() >= impl_->options.min_jump_edge_m) out.push_back({{a, b}});
-  };
-  for (std::size_t i = 0; i < pieces.size(); ++i)
-    if (!used[i] && !continues[i]) chain_from(static_cast<int>(i));
-  for (std::size_t i = 0; i < pieces.size(); ++i)  // what is left lies on a closed chain
-    if (!used[i]) chain_from(static_cast<int>(i));
+  std::vector<Segment2> short_ones;
+  for (const Segment2& e : ChainedChords(pieces, 0.0, 0.0))
+    if (e.length() >= min_m) out.push_back({e});
+    else short_ones.push_back(e);
+  for (const Segment2& chord :
+       ChainedChords(short_ones, impl_->options.jump_chain_turn_deg * M_PI / 180.0, min_m))
+    out.push_back({chord});
   return out;
 }
 

@@ -28,6 +28,10 @@ struct PolygonOptions {
   double corner_join_m = 0.15;       // gap between segment ends closed as a real corner
   bool keep_unsegmented_points = true;  // see README: never claim space behind a return
   double min_jump_edge_m = 0.6;      // Δr: shorter jump edges of EP are dropped
+  // Jump edges shorter than Δr that meet end to start are one jump edge where the
+  // direction turns by at most this there (the halves of a door seen from two places meet
+  // in a shallow V, neither Δr long); 0 joins only collinear pieces, as the paper does.
+  double jump_chain_turn_deg = 60.0;
   double min_area_m2 = 1e-4;         // smaller polygons are degenerate
   // EP is kept as pieces cut along a square grid of this side, so that adding P_i costs
   // what P_i touches, not what the building holds; 0 keeps EP in one piece. The jump
@@ -40,6 +44,7 @@ struct PolygonOptions {
     v("corner_join_m", corner_join_m);
     v("keep_unsegmented_points", keep_unsegmented_points);
     v("min_jump_edge_m", min_jump_edge_m);
+    v("jump_chain_turn_deg", jump_chain_turn_deg);
     v("min_area_m2", min_area_m2);
     v("tile_m", tile_m);
   }
@@ -100,5 +105,14 @@ class ExplorationPolygon {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Chains pieces of a boundary where one ends exactly where another starts and the
+// direction turns by at most max_turn_rad there (the straightest such piece is taken);
+// each chain comes back as its chord, from its first piece's start to its last piece's
+// end, if that chord is at least min_chord_m long. A piece that some piece runs into
+// starts no chain, so every chain is as long as it can be; pieces left on a closed loop
+// start one where they are found.
+std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double max_turn_rad,
+                                    double min_chord_m);
 
 }  // namespace roomex

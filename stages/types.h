@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,8 @@ struct Segment2 {
   double length() const { return (b - a).norm(); }
   Vec2 mid() const { return 0.5 * (a + b); }
 };
+// The z of a x b: positive when b turns counter-clockwise from a.
+inline double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 // Distance from p to the nearest point of s (to s.a when s has no length).
 inline double PointSegmentDistance(const Vec2& p, const Segment2& s) {
   const Vec2 d = s.b - s.a;
@@ -55,6 +58,17 @@ inline double PointSegmentDistance(const Vec2& p, const Segment2& s) {
   const double t = l2 > 0 ? std::clamp((p - s.a).dot(d) / l2, 0.0, 1.0) : 0.0;
   return (s.a + t * d - p).norm();
 }
+
+// Hash and exact equality of points, for maps keyed by a vertex that several edges share
+// bit for bit (chaining a polygon's boundary edges end to start).
+struct ExactPointHash {
+  std::size_t operator()(const Vec2& p) const {
+    return std::hash<double>()(p.x()) * 1000003u ^ std::hash<double>()(p.y());
+  }
+};
+struct ExactPointEqual {
+  bool operator()(const Vec2& a, const Vec2& b) const { return a.x() == b.x() && a.y() == b.y(); }
+};
 
 // A simple polygon: vertices in order, no repeated closing vertex.
 using Ring2 = std::vector<Vec2>;

@@ -59,10 +59,33 @@ TEST(Nbv2dTest, VisitedAndUnreachableCandidatesAreSpent) {
   const OccupancyGrid g = OpenGrid();
   const std::vector<JumpEdge> jumps = {{{{8, 4}, {8, 6}}}, {{{6, 9}, {4, 9}}}};
   const DistanceField df(g, {2, 5});
-  const Nbv2dResult r = Nbv2d(Nbv2dOptions{}, 30.0).Run(jumps, g, df, {{7.4, 5.1}}, {{5, 8.4}});
+  Nbv2dOptions no_retry;
+  no_retry.unreachable_retries = 0;
+  const Nbv2dResult r = Nbv2d(no_retry, 30.0).Run(jumps, g, df, {{7.4, 5.1}}, {{5, 8.4}});
   EXPECT_EQ(r.candidates[0].status, Candidate::Status::kVisited);
   EXPECT_EQ(r.candidates[1].status, Candidate::Status::kUnreachable);
   EXPECT_EQ(r.best, -1);
+}
+
+// The goal in front of the edge y = 9 was given up (say furniture seen late blocked it):
+// the edge gets a spot away from it, until unreachable_retries goals near it were given up.
+TEST(Nbv2dTest, AnEdgeWhoseSpotWasGivenUpGetsAnotherSpotAFewTimes) {
+  const OccupancyGrid g = OpenGrid();
+  const std::vector<JumpEdge> jumps = {{{{6, 9}, {4, 9}}}};
+  const DistanceField df(g, {2, 5});
+  const Nbv2dOptions options;  // unreachable_retries = 2
+  std::vector<Vec2> failed = {{5, 8.4}};
+  const Nbv2dResult once = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  ASSERT_EQ(once.best, 0);
+  EXPECT_GT((once.candidates[0].position_world - failed[0]).norm(), options.visited_radius_m);
+  EXPECT_LT(once.candidates[0].position_world.y(), 9.0) << "still in front of the edge";
+  failed.push_back(once.candidates[0].position_world);
+  const Nbv2dResult twice = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  ASSERT_EQ(twice.best, 0);
+  failed.push_back(twice.candidates[0].position_world);
+  const Nbv2dResult spent = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  EXPECT_EQ(spent.candidates[0].status, Candidate::Status::kUnreachable);
+  EXPECT_EQ(spent.best, -1);
 }
 
 TEST(Nbv2dTest, JumpEdgesWithNothingUnknownBehindAreClosed) {
@@ -179,7 +202,7 @@ TEST(Nbv2dTest, AWallLineThatNoReturnBacksOverADoorsWidthIsAFrontier) {
       {{{6, 0}, {6, 3}}, EdgeKind::kJump},
       {{{6, 3}, {0, 3}}, EdgeKind::kReal},
       {{{0, 3}, {0, 0}}, EdgeKind::kReal}};
-  const std::vector<JumpEdge> open = UnbackedRealEdges(boundary, g, 0.6);
+  const std::vector<JumpEdge> open = UnbackedRealEdges(boundary, g, 0.6, 1.0);
   // The bottom and left edges are backed by nothing either (no returns there): they come
   // back whole; of the wall line, only the door.
   std::vector<JumpEdge> on_wall;
@@ -199,8 +222,32 @@ TEST(Nbv2dTest, AWallLineThatNoReturnBacksOverADoorsWidthIsAFrontier) {
   EXPECT_LT(r.candidates[0].position_world.y(), 3.0);
   // The sample budget: past it, edges are skipped and counted, not looked at.
   int skipped = 0;
-  EXPECT_TRUE(UnbackedRealEdges(boundary, g, 0.6, 10, &skipped).empty());
+  EXPECT_TRUE(UnbackedRealEdges(boundary, g, 0.6, 1.0, 10, &skipped).empty());
   EXPECT_EQ(skipped, 3);
+}
+
+// The same wall line, but EP bulges into the door as two real edges of 0.45 m each (a
+// door seen at a slant from two places): together they are a door wide.
+TEST(Nbv2dTest, ABulgeOfShortUnbackedWallEdgesAcrossADoorIsOneFrontier) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {6, 0}, {6, 3}, {2.9, 3}, {2.45, 3.05}, {2.0, 3}, {0, 3}}});
+  std::vector<Vec2> returns;
+  for (int i = 0; i <= 60; ++i)
+    if (i <= 20 || i >= 29) returns.push_back({0.1 * i, 3.0});
+  g.MarkOccupied(returns);
+  g.UpdateTraversable();
+  const std::vector<std::pair<Segment2, EdgeKind>> boundary = {
+      {{{6, 3}, {2.9, 3}}, EdgeKind::kReal},
+      {{{2.9, 3}, {2.45, 3.05}}, EdgeKind::kReal},
+      {{{2.45, 3.05}, {2.0, 3}}, EdgeKind::kReal},
+      {{{2.0, 3}, {0, 3}}, EdgeKind::kReal}};
+  const std::vector<JumpEdge> open = UnbackedRealEdges(boundary, g, 0.6, 1.0);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_GT(open[0].seg.a.x(), open[0].seg.b.x()) << "directed as the boundary runs";
+  EXPECT_GE(open[0].length_m(), 0.6);
+  EXPECT_LE(open[0].length_m(), 0.9);
+  // Edge by edge (no joint may turn), neither half is long enough.
+  EXPECT_TRUE(UnbackedRealEdges(boundary, g, 0.6, 0.0).empty());
 }
 
 // A corridor [0, 80] x [0, 3] explored, with jump edges every 4 m along its far wall

@@ -144,6 +144,50 @@ TEST(PolygonTest, JumpEdgesShorterThanDeltaRAreDropped) {
   EXPECT_LT(jumps[0].seg.b.x(), jumps[0].seg.a.x());
 }
 
+// A door 0.9 m wide in the top wall of a 4 x 4 room, closed by two jump pieces that meet
+// in a shallow V (two scans' jump edges across one door, seen from two places), each
+// shorter than Δr; and two 0.5 m jump pieces meeting at the room's corner.
+TEST(PolygonTest, JumpPiecesMeetingInAShallowVAreOneJumpEdgeButACornerIsNot) {
+  MeasurementPolygon p;
+  p.vertices = {{0, 0}, {4, 0}, {4, 3.5}, {4, 4}, {3.5, 4}, {2.9, 4}, {2.45, 4.1}, {2.0, 4}, {0, 4}};
+  p.kinds = {EdgeKind::kReal, EdgeKind::kReal, EdgeKind::kJump, EdgeKind::kJump, EdgeKind::kReal,
+             EdgeKind::kJump, EdgeKind::kJump, EdgeKind::kReal, EdgeKind::kReal};
+  ExplorationPolygon ep{PolygonOptions{}};
+  ASSERT_EQ(ep.Add(p), StageStatus::kOk);
+  const auto jumps = ep.JumpEdges();
+  ASSERT_EQ(jumps.size(), 1u) << Dump(jumps);
+  EXPECT_NEAR(jumps[0].seg.a.x(), 2.9, 1e-9);
+  EXPECT_NEAR(jumps[0].seg.b.x(), 2.0, 1e-9);
+  EXPECT_NEAR(jumps[0].seg.a.y(), 4.0, 1e-9);
+  // Joining only collinear pieces, as before: the door is lost (neither half is Δr long).
+  PolygonOptions collinear_only;
+  collinear_only.jump_chain_turn_deg = 0.0;
+  ExplorationPolygon ep0{collinear_only};
+  ASSERT_EQ(ep0.Add(p), StageStatus::kOk);
+  EXPECT_TRUE(ep0.JumpEdges().empty()) << Dump(ep0.JumpEdges());
+}
+
+TEST(PolygonTest, ChainedChordsFollowTheStraightestPieceAndStopAtSharpTurns) {
+  // A zig-zag of three pieces turning 20 degrees each way, then a right angle.
+  const double t = 20.0 * M_PI / 180.0;
+  const Vec2 a(0, 0), b(0.5, 0), c = b + 0.5 * Vec2(std::cos(t), std::sin(t)), d = c + Vec2(0.5, 0),
+             e = d + Vec2(0, 0.7);
+  const std::vector<Segment2> pieces = {{c, d}, {a, b}, {d, e}, {b, c}};
+  const std::vector<Segment2> chords = ChainedChords(pieces, 1.0, 0.6);
+  ASSERT_EQ(chords.size(), 2u);
+  const bool first = chords[0].a.isApprox(a);
+  EXPECT_TRUE(chords[first ? 0 : 1].a.isApprox(a) && chords[first ? 0 : 1].b.isApprox(d));
+  EXPECT_TRUE(chords[first ? 1 : 0].a.isApprox(d) && chords[first ? 1 : 0].b.isApprox(e));
+  // With a 10 degree limit nothing joins and every piece is shorter than 0.6 m but the last.
+  const std::vector<Segment2> apart = ChainedChords(pieces, 10.0 * M_PI / 180.0, 0.6);
+  ASSERT_EQ(apart.size(), 1u);
+  EXPECT_TRUE(apart[0].a.isApprox(d) && apart[0].b.isApprox(e));
+  // A closed loop is one chain; its chord has no length, so nothing comes back.
+  const std::vector<Segment2> loop = {{{0, 0}, {0.3, 0}}, {{0.3, 0}, {0.3, 0.3}}, {{0.3, 0.3}, {0, 0}}};
+  EXPECT_TRUE(ChainedChords(loop, 3.0, 0.01).empty());
+  EXPECT_EQ(ChainedChords(loop, 0.0, 0.01).size(), 3u) << "no joint is straight: three chords";
+}
+
 TEST(PolygonTest, RejectsDegenerateAndSelfIntersectingPolygons) {
   ExplorationPolygon ep{PolygonOptions{}};
   ASSERT_EQ(ep.Add(Square(0, 0, 1)), StageStatus::kOk);

@@ -42,6 +42,13 @@ std::vector<Vec2> ExplorerState::Unreachable() const {
   return out;
 }
 
+std::vector<Vec2> ExplorerState::Blocked() const {
+  std::vector<Vec2> out;
+  for (const GivenUpGoal& g : given_up)
+    if (g.why.rfind("unreachable", 0) == 0) out.push_back(g.goal_world);
+  return out;
+}
+
 std::vector<Vec2> ExplorerState::Spent() const {
   std::vector<Vec2> spent = visited;
   for (const GivenUpGoal& g : given_up) spent.push_back(g.goal_world);

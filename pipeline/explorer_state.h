@@ -111,7 +111,8 @@ struct ExplorerState {
     given_up.push_back({goal_world, scan_id, std::move(why)});
   }
   // Where the goals given up stood: no goal is placed near them again.
-  std::vector<Vec2> Unreachable() const;
+  std::vector<Vec2> Unreachable() const;  // every goal given up, whatever why
+  std::vector<Vec2> Blocked() const;      // those the robot could not reach ("unreachable")
 };
 
 // The explored map's extent (the 2D grid's) from the floor to above the walls.

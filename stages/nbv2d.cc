@@ -90,9 +90,10 @@ struct Nbv2d::Context {
   const OccupancyGrid& grid;
   const DistanceField& distances;
   const std::vector<Vec2>& visited_xy;
-  const std::vector<Vec2>& failed_xy;
+  const std::vector<Vec2>& blocked_xy;
   NearPlaces visited;
   NearPlaces failed;
+  NearPlaces blocked;
   std::vector<char> open;
   double k1 = 0.0, k2 = 0.0;
 };
@@ -137,17 +138,19 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   // farther in or along the edge; failing those, the reachable cell nearest to the
   // first spot that is not spent and sees the edge's midpoint; failing that too, the
   // reachable spot nearest to the edge, if nearer than every past scan by peek_gain_m.
-  // A spot near a goal the robot gave up on is passed over in each search, so that an
-  // edge whose first spot turned out blocked (furniture seen late) gets another; after
-  // unreachable_retries such goals near the edge, it is spent.
+  // A spot near a goal the robot could not reach is passed over in each search, so that
+  // an edge whose first spot turned out blocked (furniture seen late) gets another; past
+  // unreachable_retries such goals near the edge, a spot near one is spent again.
   static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
-  // Goals given up near this edge (within reach of its first search): while at most
-  // unreachable_retries, the spots near them are passed over.
-  int failed_here = 0;
-  for (const Vec2& f : ctx.failed_xy)
-    failed_here += PointSegmentDistance(f, e) <=
-                   options_.candidate_distance_m + options_.search_max_m + options_.visited_radius_m;
-  const bool look_on = failed_here <= options_.unreachable_retries;
+  // Goals the robot could not reach near this edge (as far as any of the searches below
+  // may place its spot): while at most unreachable_retries, the spots near them are
+  // passed over.
+  const double reach_m = options_.candidate_distance_m +
+                         std::max(options_.search_max_m, options_.fallback_radius_m) +
+                         options_.visited_radius_m;
+  int blocked_here = 0;
+  for (const Vec2& f : ctx.blocked_xy) blocked_here += PointSegmentDistance(f, e) <= reach_m;
+  const bool look_on = blocked_here <= options_.unreachable_retries;
   bool any_traversable = false;
   for (double dist = options_.candidate_distance_m;
        dist <= options_.candidate_distance_m + options_.search_max_m + 1e-9 &&
@@ -157,7 +160,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
       const Vec2 p = e.a + t * (e.b - e.a) + dist * inward;
       if (!grid.Traversable(grid.ToCell(p))) continue;
       any_traversable = true;
-      if (look_on && ctx.failed.Near(p)) continue;  // the robot could not get there
+      if (look_on && ctx.blocked.Near(p)) continue;  // the robot could not get there
       bool exact = true;
       const double path = path_to(p, &exact);
       if (!std::isfinite(path)) continue;
@@ -201,7 +204,7 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
         if (to_edge < peek_within_m) peeks.emplace_back(to_edge, w.row_order, p);
       }
       if (dd > best || (dd == best && w.row_order > best_order)) continue;
-      if (ctx.visited.Near(p) || (look_on && ctx.failed.Near(p))) continue;
+      if (ctx.visited.Near(p) || (look_on && ctx.blocked.Near(p))) continue;
       if (!SeesThrough(grid, p, e.mid() + 0.05 * inward)) continue;
       bool exact = true;
       const double path = path_to(p, &exact);
@@ -305,16 +308,17 @@ std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, Ed
 
 Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                        const DistanceField& distances, const std::vector<Vec2>& visited,
-                       const std::vector<Vec2>& failed) const {
+                       const std::vector<Vec2>& failed, const std::vector<Vec2>& blocked) const {
   Nbv2dResult out;
   const int n = static_cast<int>(jump_edges.size());
   Context ctx{jump_edges,
               grid,
               distances,
               visited,
-              failed,
+              blocked,
               NearPlaces(visited, options_.visited_radius_m),
               NearPlaces(failed, options_.visited_radius_m),
+              NearPlaces(blocked, options_.visited_radius_m),
               std::vector<char>(n),
               0.0,
               0.0};

@@ -39,9 +39,10 @@ struct Nbv2dOptions {
   // a wall line) are frontiers too, before the exploration may end. 0 = off.
   double unbacked_edge_m = 0.6;
   double min_open_fraction = 0.3;
-  // A jump edge whose spot the robot could not reach (a goal given up: furniture seen
-  // late blocks it) gets a spot elsewhere, away from the goals given up, this many times;
-  // then it is spent. 0 = spent at the first.
+  // A jump edge whose spot the robot could not reach (furniture seen late blocks it)
+  // gets a spot elsewhere, away from the goals it could not reach, while at most this
+  // many of those lie near the edge; past that a spot near one is spent. Goals the loop
+  // and stall guards gave up are never passed over. 0 = spent at the first.
   int unreachable_retries = 2;
   // Path lengths are computed exactly up to this far (m of path); a candidate beyond
   // first scores with a lower bound of its path (so an upper bound of its score), and its
@@ -95,12 +96,16 @@ struct Nbv2dResult {
 class Nbv2d {
  public:
   Nbv2d(const Nbv2dOptions& options, double sensor_max_range_m);
-  // `visited` are past scan positions, `failed` goals the robot could not reach; a
-  // candidate within visited_radius_m of either is spent. `grid` must have an
-  // up-to-date traversable mask and `distances` must start at the robot.
+  // `visited` are past scan positions, `failed` goals given up (the robot could not
+  // reach them, or the loop and stall guards gave them up); a candidate within
+  // visited_radius_m of either is spent. `blocked`, the failed goals the robot could not
+  // reach, are passed over while an edge looks for its spot (unreachable_retries).
+  // `grid` must have an up-to-date traversable mask and `distances` must start at the
+  // robot.
   Nbv2dResult Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                   const DistanceField& distances, const std::vector<Vec2>& visited,
-                  const std::vector<Vec2>& failed) const;
+                  const std::vector<Vec2>& failed,
+                  const std::vector<Vec2>& blocked = {}) const;
 
  private:
   struct Context;

@@ -631,9 +631,15 @@ std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double 
   }
   std::vector<char> used(pieces.size(), 0);
   std::vector<Segment2> out;
+  // A chain also ends where its direction has turned by more than max_turn_rad in all
+  // from its first piece's, so that it never curls: its chord keeps the boundary's
+  // explored side on its left and stays near the pieces.
   auto chain_from = [&](int first) {
+    const Vec2 u0 = (pieces[first].b - pieces[first].a).normalized();
     int last = first;
     for (int i = first; i >= 0 && !used[i]; i = next[i]) {
+      const Vec2 u = (pieces[i].b - pieces[i].a).normalized();
+      if (i != first && u0.dot(u) < min_cos) break;  // left for a chain of its own
       used[i] = 1;
       last = i;
     }

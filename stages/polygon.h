@@ -107,11 +107,13 @@ class ExplorationPolygon {
 };
 
 // Chains pieces of a boundary where one ends exactly where another starts and the
-// direction turns by at most max_turn_rad there (the straightest such piece is taken);
-// each chain comes back as its chord, from its first piece's start to its last piece's
-// end, if that chord is at least min_chord_m long. A piece that some piece runs into
-// starts no chain, so every chain is as long as it can be; pieces left on a closed loop
-// start one where they are found.
+// direction turns by at most max_turn_rad there (greedily: each piece takes the
+// straightest piece starting at its end, and a piece claimed by two goes to the straighter
+// claim); a chain ends where its direction has turned by more than max_turn_rad from its
+// first piece's. Each chain comes back as its chord, from its first piece's start to its
+// last piece's end, if that chord is at least min_chord_m long. Chains start at pieces
+// nothing runs into, then (closed loops, the rest of a chain that turned too far) at the
+// first piece left.
 std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double max_turn_rad,
                                     double min_chord_m);
 

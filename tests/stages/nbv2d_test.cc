@@ -75,15 +75,17 @@ TEST(Nbv2dTest, AnEdgeWhoseSpotWasGivenUpGetsAnotherSpotAFewTimes) {
   const DistanceField df(g, {2, 5});
   const Nbv2dOptions options;  // unreachable_retries = 2
   std::vector<Vec2> failed = {{5, 8.4}};
-  const Nbv2dResult once = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  // Given up by the loop or stall guard (not as unreachable): the edge is spent at once.
+  EXPECT_EQ(Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed, {}).best, -1);
+  const Nbv2dResult once = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed, failed);
   ASSERT_EQ(once.best, 0);
   EXPECT_GT((once.candidates[0].position_world - failed[0]).norm(), options.visited_radius_m);
   EXPECT_LT(once.candidates[0].position_world.y(), 9.0) << "still in front of the edge";
   failed.push_back(once.candidates[0].position_world);
-  const Nbv2dResult twice = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  const Nbv2dResult twice = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed, failed);
   ASSERT_EQ(twice.best, 0);
   failed.push_back(twice.candidates[0].position_world);
-  const Nbv2dResult spent = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed);
+  const Nbv2dResult spent = Nbv2d(options, 30.0).Run(jumps, g, df, {}, failed, failed);
   EXPECT_EQ(spent.candidates[0].status, Candidate::Status::kUnreachable);
   EXPECT_EQ(spent.best, -1);
 }

@@ -182,6 +182,20 @@ TEST(PolygonTest, ChainedChordsFollowTheStraightestPieceAndStopAtSharpTurns) {
   const std::vector<Segment2> apart = ChainedChords(pieces, 10.0 * M_PI / 180.0, 0.6);
   ASSERT_EQ(apart.size(), 1u);
   EXPECT_TRUE(apart[0].a.isApprox(d) && apart[0].b.isApprox(e));
+  // Five 0.5 m pieces each turning 50 degrees the same way: a chain ends once it has turned
+  // more than the limit in all, so no chord curls back over the pieces.
+  std::vector<Segment2> curl;
+  Vec2 p(0, 0);
+  for (int i = 0; i < 5; ++i) {
+    const double h = i * 50.0 * M_PI / 180.0;
+    const Vec2 q = p + 0.5 * Vec2(std::cos(h), std::sin(h));
+    curl.push_back({p, q});
+    p = q;
+  }
+  const std::vector<Segment2> curled = ChainedChords(curl, 60.0 * M_PI / 180.0, 0.0);
+  ASSERT_EQ(curled.size(), 3u) << "pieces 1-2, 3-4 and 5: no chain turns more than 60 in all";
+  EXPECT_TRUE(curled[0].a.isApprox(curl[0].a) && curled[0].b.isApprox(curl[1].b));
+  EXPECT_EQ(ChainedChords(curl, 110.0 * M_PI / 180.0, 0.0).size(), 2u) << "pieces 1-3 and 4-5";
   // A closed loop is one chain; its chord has no length, so nothing comes back.
   const std::vector<Segment2> loop = {{{0, 0}, {0.3, 0}}, {{0.3, 0}, {0.3, 0.3}}, {{0.3, 0.3}, {0, 0}}};
   EXPECT_TRUE(ChainedChords(loop, 3.0, 0.01).empty());

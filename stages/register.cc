@@ -405,9 +405,13 @@ RegisterResult Registration::Run(const Scan& scan) {
       !have_last_ ? T_reported : options_.odometry ? T_correction_ * T_reported : T_last_used_;
   r.T_world_seed = T_seed;
   r.T_world_sensor = T_seed;
+  // The motion since the last scan whose pose the map fixed, step by step: refused fits
+  // in between leave the seed with the odometry's error over all of it.
   const Eigen::Isometry3d T_moved = T_last_reported_.inverse() * T_reported;
-  const double driven_m = have_last_ ? T_moved.translation().norm() : 0.0;
-  const double turned_rad = have_last_ ? RotationAngle(T_moved.linear()) : 0.0;
+  const double driven_m =
+      driven_since_fix_m_ + (have_last_ ? T_moved.translation().norm() : 0.0);
+  const double turned_rad =
+      turned_since_fix_rad_ + (have_last_ ? RotationAngle(T_moved.linear()) : 0.0);
 
   auto finish = [&](const Eigen::Isometry3d& T_used) {
     const Eigen::Isometry3d delta = T_seed.inverse() * T_used;
@@ -421,6 +425,10 @@ RegisterResult Registration::Run(const Scan& scan) {
       map_->Add(source, T_used, options_.voxel_m);
       map_->Prune(T_used.translation(), static_cast<std::size_t>(options_.map_max_points));
     }
+    const bool fixed = r.status == RegisterResult::Status::kRegistered ||
+                       r.status == RegisterResult::Status::kFirstScan;
+    driven_since_fix_m_ = fixed ? 0.0 : driven_m;
+    turned_since_fix_rad_ = fixed ? 0.0 : turned_rad;
     have_last_ = true;
     T_last_reported_ = T_reported;
     T_last_used_ = T_used;

@@ -55,7 +55,8 @@ struct RegisterOptions {
   double min_overlap = 0.15;
   double max_rmse_m = 0.12;
   // With odometry, the correction on top of the seed may be at most max_jump_m plus
-  // max_jump_per_m for each metre driven since the last scan, and max_jump_rad plus
+  // max_jump_per_m for each metre driven since the last scan whose fit was used (the
+  // seed carries the odometry's error since then), and max_jump_rad plus
   // max_jump_rad_per_m per metre and max_jump_rad_per_rad per radian turned: what the
   // odometry's error can explain (a base's heading error grows with its turning as well
   // as its driving).
@@ -164,6 +165,10 @@ class Registration {
   bool have_last_ = false;
   Eigen::Isometry3d T_last_reported_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_last_used_ = Eigen::Isometry3d::Identity();
+  // Driven and turned (by the reported poses, step by step) since the last scan whose pose
+  // the map fixed: the seed carries the odometry's error over all of it.
+  double driven_since_fix_m_ = 0.0;
+  double turned_since_fix_rad_ = 0.0;
 };
 
 }  // namespace roomex

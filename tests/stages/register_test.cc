@@ -133,6 +133,28 @@ TEST(RegistrationTest, AFitThatJumpsFartherThanTheOdometryCanExplainFallsBackToT
   EXPECT_TRUE(reg.correction().isApprox(Eigen::Isometry3d::Identity()));  // nothing learnt
 }
 
+// Two scans in a row cannot be fitted (too few points: a scanner blocked for a moment)
+// while the odometry gains 0.2 m of error per 1.5 m step; the third scan's seed is then
+// 0.6 m off, more than one step's driving explains (0.45 m) but within what the three
+// steps since the last fitted scan explain (0.79 m).
+TEST(RegistrationTest, TheJumpBoundCoversTheDrivingSinceTheLastFittedScan) {
+  const test::BoxWorld w = FurnishedRoom();
+  const Eigen::Isometry3d T_true[4] = {PoseAt(2, 2, 0), PoseAt(3.5, 2, 0), PoseAt(5, 2, 0),
+                                       PoseAt(5, 3.5, 0)};
+  const Eigen::Isometry3d T_reported[4] = {PoseAt(2, 2, 0), PoseAt(3.7, 2, 0), PoseAt(5.4, 2, 0),
+                                           PoseAt(5.6, 3.5, 0)};
+  Registration reg(On());
+  ASSERT_EQ(reg.Run(ScanAt(w, T_true[0], T_reported[0], 0)).status, RegisterResult::Status::kFirstScan);
+  for (int i = 1; i <= 2; ++i) {
+    Scan blinded = ScanAt(w, T_true[i], T_reported[i], i);
+    blinded.points_sensor->resize(10);
+    ASSERT_EQ(reg.Run(blinded).status, RegisterResult::Status::kTooFewPoints);
+  }
+  const RegisterResult r = reg.Run(ScanAt(w, T_true[3], T_reported[3], 3));
+  ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
+  EXPECT_LT((r.T_world_sensor.translation() - T_true[3].translation()).norm(), 0.03);
+}
+
 // Turning in place, a base's heading error grows with the angle turned, not with a
 // distance: after a half turn the odometry may be 6 degrees off, which the bound for
 // 0 m of driving alone (2.9 degrees) would refuse as a jump.

@@ -282,6 +282,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   std::vector<Vec2> scan_positions;
   sim::Odometry odometry(odometry_options, robot.pose());
   std::vector<Eigen::Isometry3d> true_sensor_poses;  // of the scans the pipeline accepted
+  double driven_at_last_scan_m = 0.0, turned_at_last_scan_rad = 0.0;  // the odometry's
   for (int i = 0; i < options.explore.ScanLimit(
                           session.explorer().exploration_polygon().AreaM2()); ++i) {
     const Pose2 pose = robot.pose();
@@ -289,6 +290,10 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     // Taken at the true pose; the pipeline is told the odometry's.
     Scan scan = scanner.Take(T_true, i, static_cast<double>(i));
     scan.T_world_sensor = sim::SensorPoseAt(odometry.reported(), options.sensor);
+    scan.odometry_driven_m = odometry.driven_m() - driven_at_last_scan_m;
+    scan.odometry_turned_rad = odometry.turned_rad() - turned_at_last_scan_rad;
+    driven_at_last_scan_m = odometry.driven_m();
+    turned_at_last_scan_rad = odometry.turned_rad();
     scan_positions.push_back(pose.xy());
     Decision d = session.Process(scan, pose);
     if (!d.scan_refused) true_sensor_poses.push_back(T_true);

@@ -407,11 +407,17 @@ RegisterResult Registration::Run(const Scan& scan) {
   r.T_world_sensor = T_seed;
   // The motion since the last scan whose pose the map fixed, step by step: refused fits
   // in between leave the seed with the odometry's error over all of it.
+  // The step is what the odometry integrated where the scan says (its path, not only the
+  // displacement between the two poses), else the displacement.
   const Eigen::Isometry3d T_moved = T_last_reported_.inverse() * T_reported;
-  const double driven_m =
-      driven_since_fix_m_ + (have_last_ ? T_moved.translation().norm() : 0.0);
-  const double turned_rad =
-      turned_since_fix_rad_ + (have_last_ ? RotationAngle(T_moved.linear()) : 0.0);
+  auto at_least = [](double from_poses, double integrated) {
+    return std::isfinite(integrated) ? std::max(from_poses, integrated) : from_poses;
+  };
+  const double step_m = have_last_ ? at_least(T_moved.translation().norm(), scan.odometry_driven_m) : 0.0;
+  const double step_rad =
+      have_last_ ? at_least(RotationAngle(T_moved.linear()), scan.odometry_turned_rad) : 0.0;
+  const double driven_m = driven_since_fix_m_ + step_m;
+  const double turned_rad = turned_since_fix_rad_ + step_rad;
 
   auto finish = [&](const Eigen::Isometry3d& T_used) {
     const Eigen::Isometry3d delta = T_seed.inverse() * T_used;

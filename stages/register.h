@@ -56,7 +56,8 @@ struct RegisterOptions {
   double max_rmse_m = 0.12;
   // With odometry, the correction on top of the seed may be at most max_jump_m plus
   // max_jump_per_m for each metre driven since the last scan whose fit was used (the
-  // seed carries the odometry's error since then), and max_jump_rad plus
+  // seed carries the odometry's error since then; a metre of the path the odometry
+  // integrated, Scan::odometry_driven_m, where the scan has it), and max_jump_rad plus
   // max_jump_rad_per_m per metre and max_jump_rad_per_rad per radian turned: what the
   // odometry's error can explain (a base's heading error grows with its turning as well
   // as its driving).

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,11 @@ struct Scan {
   double stamp_s = 0.0;                                    // time of the scan
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   Cloud::Ptr points_sensor;                                // points in the sensor frame
+  // The motion the odometry integrated since the previous scan: its path length and the
+  // sum of its turns' magnitudes (a winding path is longer than its displacement); NaN
+  // when unknown (a recording's poses alone).
+  double odometry_driven_m = std::numeric_limits<double>::quiet_NaN();
+  double odometry_turned_rad = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A planar robot pose in the world frame.

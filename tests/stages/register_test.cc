@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "tests/stages/synthetic.h"
 
@@ -153,6 +154,28 @@ TEST(RegistrationTest, TheJumpBoundCoversTheDrivingSinceTheLastFittedScan) {
   const RegisterResult r = reg.Run(ScanAt(w, T_true[3], T_reported[3], 3));
   ASSERT_EQ(r.status, RegisterResult::Status::kRegistered) << r.note;
   EXPECT_LT((r.T_world_sensor.translation() - T_true[3].translation()).norm(), 0.03);
+}
+
+// The robot went round a corner to a spot 1 m from where it scanned last: 4 m of path and
+// 3 rad of turns, over which its heading drifted 8.6 degrees. The poses alone show 1 m
+// and no turn (4 degrees allowed); the path the odometry integrated explains it.
+TEST(RegistrationTest, TheJumpBoundCoversThePathTheOdometryIntegrated) {
+  const test::BoxWorld w = FurnishedRoom();
+  const Eigen::Isometry3d T_true = PoseAt(3, 2, 0.15), T_reported = PoseAt(3, 2, 0);
+  auto fit = [&](double driven_m, double turned_rad) {
+    Registration reg(On());
+    reg.Run(ScanAt(w, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+    Scan s = ScanAt(w, T_true, T_reported, 1);
+    s.odometry_driven_m = driven_m;
+    s.odometry_turned_rad = turned_rad;
+    return reg.Run(s);
+  };
+  const RegisterResult by_poses = fit(std::numeric_limits<double>::quiet_NaN(),
+                                      std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(by_poses.status, RegisterResult::Status::kJump) << by_poses.note;
+  const RegisterResult by_path = fit(4.0, 3.0);
+  ASSERT_EQ(by_path.status, RegisterResult::Status::kRegistered) << by_path.note;
+  EXPECT_LT(std::abs(std::remainder(YawOf(by_path.T_world_sensor) - 0.15, 2 * kPi)), 0.3 * kDegToRad);
 }
 
 // Turning in place, a base's heading error grows with the angle turned, not with a

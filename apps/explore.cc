@@ -282,7 +282,7 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
   std::vector<Vec2> scan_positions;
   sim::Odometry odometry(odometry_options, robot.pose());
   std::vector<Eigen::Isometry3d> true_sensor_poses;  // of the scans the pipeline accepted
-  double driven_at_last_scan_m = 0.0, turned_at_last_scan_rad = 0.0;  // the odometry's
+  double driven_at_last_scan_m = 0.0, turned_at_last_scan_rad = 0.0;  // the odometry's, then
   for (int i = 0; i < options.explore.ScanLimit(
                           session.explorer().exploration_polygon().AreaM2()); ++i) {
     const Pose2 pose = robot.pose();
@@ -292,11 +292,15 @@ ExploreOutcome RunSimulatedExploration(const ExploreArgs& args, std::ostream& pr
     scan.T_world_sensor = sim::SensorPoseAt(odometry.reported(), options.sensor);
     scan.odometry_driven_m = odometry.driven_m() - driven_at_last_scan_m;
     scan.odometry_turned_rad = odometry.turned_rad() - turned_at_last_scan_rad;
-    driven_at_last_scan_m = odometry.driven_m();
-    turned_at_last_scan_rad = odometry.turned_rad();
     scan_positions.push_back(pose.xy());
     Decision d = session.Process(scan, pose);
-    if (!d.scan_refused) true_sensor_poses.push_back(T_true);
+    if (!d.scan_refused) {
+      true_sensor_poses.push_back(T_true);
+      // The motion is counted from the last scan the pipeline took (a refused one never
+      // reached the registration).
+      driven_at_last_scan_m = odometry.driven_m();
+      turned_at_last_scan_rad = odometry.turned_rad();
+    }
     // Goals are in the map's frame. The robot drives to where the goal lies relative to
     // the pose the scan entered the map with, from where it truly stands.
     const Eigen::Isometry3d T_used =

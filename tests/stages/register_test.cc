@@ -156,6 +156,19 @@ TEST(RegistrationTest, TheJumpBoundCoversTheDrivingSinceTheLastFittedScan) {
   EXPECT_LT((r.T_world_sensor.translation() - T_true[3].translation()).norm(), 0.03);
 }
 
+// After a fitted scan the bound starts again: 3 m driven to a scan that is fitted, then
+// 1 m more with 0.5 m of error, more than that one metre explains (0.4 m); counted from
+// the first scan (0.7 m) it would pass.
+TEST(RegistrationTest, AFittedScanStartsTheJumpBoundAfresh) {
+  const test::BoxWorld w = FurnishedRoom();
+  Registration reg(On());
+  reg.Run(ScanAt(w, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+  ASSERT_EQ(reg.Run(ScanAt(w, PoseAt(5, 2, 0), PoseAt(5, 2, 0), 1)).status,
+            RegisterResult::Status::kRegistered);
+  const RegisterResult r = reg.Run(ScanAt(w, PoseAt(5.5, 2, 0), PoseAt(6, 2, 0), 2));
+  EXPECT_EQ(r.status, RegisterResult::Status::kJump) << r.note;
+}
+
 // The robot went round a corner to a spot 1 m from where it scanned last: 4 m of path and
 // 3 rad of turns, over which its heading drifted 8.6 degrees. The poses alone show 1 m
 // and no turn (4 degrees allowed); the path the odometry integrated explains it.

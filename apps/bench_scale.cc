@@ -273,7 +273,9 @@ int BenchScale(int argc, char** argv) {
     for (const Building& b : buildings) {
       for (const std::string& mode : a.modes) {
         ++k;
-        Row row{b, mode};
+        Row row;
+        row.building = b;
+        row.mode = mode;
         const bool generated = b.name != "office";
         if (mode == "global3d" && generated && b.rooms > a.global3d_max_rooms) {
           row.skipped_why = "global3d above --global3d-max-rooms " + std::to_string(a.global3d_max_rooms);

@@ -139,12 +139,10 @@ Candidate Nbv2d::Place(const Context& ctx, int j, bool exact_only) const {
   // first spot that is not spent and sees the edge's midpoint; failing that too, the
   // reachable spot nearest to the edge, if nearer than every past scan by peek_gain_m.
   // A spot near a goal the robot could not reach is passed over in each search, so that
-  // an edge whose first spot turned out blocked (furniture seen late) gets another; past
-  // unreachable_retries such goals near the edge, a spot near one is spent again.
+  // an edge whose first spot turned out blocked (furniture seen late) gets another; once
+  // more than unreachable_retries such goals lie near the edge (as far as any search
+  // below may place its spot), a spot near one is taken again.
   static constexpr double kAlong[] = {0.5, 0.35, 0.65, 0.2, 0.8};
-  // Goals the robot could not reach near this edge (as far as any of the searches below
-  // may place its spot): while at most unreachable_retries, the spots near them are
-  // passed over.
   const double reach_m = options_.candidate_distance_m +
                          std::max(options_.search_max_m, options_.fallback_radius_m) +
                          options_.visited_radius_m;
@@ -295,14 +293,9 @@ std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, Ed
       first = -1;
     }
   }
-  // A run long enough on its own stands as it is; the short ones are joined.
   std::vector<JumpEdge> out;
-  std::vector<Segment2> short_runs;
-  for (const Segment2& r : runs)
-    if (r.length() >= min_length_m) out.push_back({r});
-    else short_runs.push_back(r);
-  for (const Segment2& chord : ChainedChords(short_runs, max_turn_rad, min_length_m))
-    out.push_back({chord});
+  for (const Segment2& r : LongPiecesAndChainedShortOnes(runs, max_turn_rad, min_length_m))
+    out.push_back({r});
   return out;
 }
 

@@ -596,19 +596,21 @@ std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double 
   std::unordered_map<Vec2, std::vector<int>, ExactPointHash, ExactPointEqual> starting_at;
   for (std::size_t i = 0; i < pieces.size(); ++i) starting_at[pieces[i].a].push_back(static_cast<int>(i));
   const double min_cos = std::cos(std::max(max_turn_rad, 1e-3));  // 0: collinear, to rounding
-  // The piece that piece i runs on into: the straightest one starting at its end.
+  std::vector<Vec2> dir(pieces.size());
+  for (std::size_t i = 0; i < pieces.size(); ++i) dir[i] = (pieces[i].b - pieces[i].a).normalized();
+  // The piece that piece i runs on into (the straightest one starting at its end) and the
+  // cosine of the turn there.
   std::vector<int> next(pieces.size(), -1);
-  std::vector<char> has_prev(pieces.size(), 0);
+  std::vector<double> next_cos(pieces.size(), -2.0);
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     const auto it = starting_at.find(pieces[i].b);
     if (it == starting_at.end()) continue;
-    const Vec2 u = (pieces[i].b - pieces[i].a).normalized();
-    double best_cos = min_cos - 1e-9;
+    next_cos[i] = min_cos - 1e-9;
     for (int j : it->second) {
       if (j == static_cast<int>(i)) continue;
-      const double c = u.dot((pieces[j].b - pieces[j].a).normalized());
-      if (c > best_cos) {
-        best_cos = c;
+      const double c = dir[i].dot(dir[static_cast<std::size_t>(j)]);
+      if (c > next_cos[i]) {
+        next_cos[i] = c;
         next[i] = j;
       }
     }
@@ -616,17 +618,13 @@ std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double 
   // Two pieces may pick the same successor (a vertex where two chains meet): the
   // straighter one keeps it, the other chain ends there.
   std::vector<double> prev_cos(pieces.size(), -2.0);
+  for (std::size_t i = 0; i < pieces.size(); ++i)
+    if (next[i] >= 0) prev_cos[next[i]] = std::max(prev_cos[next[i]], next_cos[i]);
+  std::vector<char> has_prev(pieces.size(), 0);
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     const int j = next[i];
     if (j < 0) continue;
-    const double c = (pieces[i].b - pieces[i].a).normalized().dot((pieces[j].b - pieces[j].a).normalized());
-    if (c > prev_cos[j]) prev_cos[j] = c;
-  }
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    const int j = next[i];
-    if (j < 0) continue;
-    const double c = (pieces[i].b - pieces[i].a).normalized().dot((pieces[j].b - pieces[j].a).normalized());
-    if (c < prev_cos[j] || has_prev[j]) next[i] = -1;  // one predecessor per piece
+    if (next_cos[i] < prev_cos[j] || has_prev[j]) next[i] = -1;  // one predecessor per piece
     else has_prev[j] = 1;
   }
   std::vector<char> used(pieces.size(), 0);
@@ -635,11 +633,9 @@ std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double 
   // from its first piece's, so that it never curls: its chord keeps the boundary's
   // explored side on its left and stays near the pieces.
   auto chain_from = [&](int first) {
-    const Vec2 u0 = (pieces[first].b - pieces[first].a).normalized();
     int last = first;
     for (int i = first; i >= 0 && !used[i]; i = next[i]) {
-      const Vec2 u = (pieces[i].b - pieces[i].a).normalized();
-      if (i != first && u0.dot(u) < min_cos) break;  // left for a chain of its own
+      if (i != first && dir[first].dot(dir[i]) < min_cos) break;  // left for a chain of its own
       used[i] = 1;
       last = i;
     }
@@ -665,15 +661,20 @@ std::vector<JumpEdge> ExplorationPolygon::JumpEdges() const {
   });
   // Straight edges first, as the paper has them; only the pieces too short to count on
   // their own are joined across a turn, so that an edge that counts stays as it was.
-  const double min_m = impl_->options.min_jump_edge_m;
   std::vector<JumpEdge> out;
-  std::vector<Segment2> short_ones;
-  for (const Segment2& e : ChainedChords(pieces, 0.0, 0.0))
-    if (e.length() >= min_m) out.push_back({e});
-    else short_ones.push_back(e);
-  for (const Segment2& chord :
-       ChainedChords(short_ones, impl_->options.jump_chain_turn_deg * M_PI / 180.0, min_m))
-    out.push_back({chord});
+  for (const Segment2& e :
+       LongPiecesAndChainedShortOnes(ChainedChords(pieces, 0.0, 0.0),
+                                     impl_->options.jump_chain_turn_deg * M_PI / 180.0,
+                                     impl_->options.min_jump_edge_m))
+    out.push_back({e});
+  return out;
+}
+
+std::vector<Segment2> LongPiecesAndChainedShortOnes(const std::vector<Segment2>& pieces,
+                                                    double max_turn_rad, double min_chord_m) {
+  std::vector<Segment2> out, short_ones;
+  for (const Segment2& e : pieces) (e.length() >= min_chord_m ? out : short_ones).push_back(e);
+  for (const Segment2& chord : ChainedChords(short_ones, max_turn_rad, min_chord_m)) out.push_back(chord);
   return out;
 }
 

@@ -117,4 +117,10 @@ class ExplorationPolygon {
 std::vector<Segment2> ChainedChords(const std::vector<Segment2>& pieces, double max_turn_rad,
                                     double min_chord_m);
 
+// Pieces at least min_chord_m long stay as they are; the shorter ones are chained across
+// turns of up to max_turn_rad (ChainedChords), so that what counts on its own is kept
+// as it is and only the pieces too short to count are joined.
+std::vector<Segment2> LongPiecesAndChainedShortOnes(const std::vector<Segment2>& pieces,
+                                                    double max_turn_rad, double min_chord_m);
+
 }  // namespace roomex

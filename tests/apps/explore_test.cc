@@ -191,8 +191,9 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
       EXPECT_GE(p.best_visible_at_end, 0) << "room " << i;
       EXPECT_LT(p.best_visible_at_end, Nbv3dOptions{}.VMin()) << "room " << i;
     }
-    if (p.closed_because == RoomProgress::ClosedBecause::kScanLimit)
+    if (p.closed_because == RoomProgress::ClosedBecause::kScanLimit) {
       EXPECT_EQ(p.scans_3d, 12) << "room " << i;
+    }
     EXPECT_LE(p.scans_3d, 12) << "room " << i;
     const std::string id = std::to_string(i);
     EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "model" / ("room_" + id + ".ot")));
@@ -218,8 +219,9 @@ TEST(ExploreTest, OfficeRoomsModeVs2dMode) {
   for (std::size_t i = 0; i < rooms.coverage_by_room.size(); ++i) {
     EXPECT_GT(rooms.coverage_by_room[i].samples, 0);
     EXPECT_GE(rooms.coverage_by_room[i].of_oracle, 0.0);
-    if (i > 0)
+    if (i > 0) {
       EXPECT_LE(rooms.coverage_by_room[i - 1].of_oracle, rooms.coverage_by_room[i].of_oracle);
+    }
   }
   EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / "coverage_rooms.svg"));
   EXPECT_TRUE(fs::exists(fs::path(rooms_dir) / "figures" / "coverage_curve.svg"));

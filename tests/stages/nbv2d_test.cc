@@ -264,7 +264,7 @@ TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOn
   std::vector<JumpEdge> jumps;
   for (double x = 2; x < 78; x += 4) jumps.push_back({{{x + 1, 3}, {x, 3}}});
   jumps.push_back({{{80, 0.5}, {80, 2.5}}});
-  for (const Vec2 robot : {Vec2(5, 1.5), Vec2(40, 1.5), Vec2(77, 1.5)}) {
+  for (const Vec2& robot : {Vec2(5, 1.5), Vec2(40, 1.5), Vec2(77, 1.5)}) {
     for (const std::vector<Vec2>& visited :
          {std::vector<Vec2>{robot}, std::vector<Vec2>{{3.5, 2.4}, {7.5, 2.4}, {11.5, 2.4}}}) {
       Nbv2dOptions all, bounded;
@@ -289,8 +289,9 @@ TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOn
           EXPECT_LE(b.candidates[k].path_m, a.candidates[k].path_m + 1e-6);
           EXPECT_GE(b.candidates[k].score, a.candidates[k].score - 1e-9);
         }
-      if (robot.x() == 40.0)  // a near frontier wins: the far ends of the corridor are never settled
+      if (robot.x() == 40.0) {  // a near frontier wins: the far ends of the corridor are never settled
         EXPECT_LT(df_bounded.cells_settled(), df_all.cells_settled() / 2);
+      }
     }
   }
 }

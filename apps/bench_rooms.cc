@@ -264,7 +264,7 @@ void RunOne(const BenchArgs& a, const std::string& config, const fs::path& figur
      << "  R_pix " << Fmt("%.3f", s.recall_pixel) << "  IoU " << Fmt("%.3f", s.mean_iou);
   sim::WriteRoomsPicture(
       figure.string(), shown, truth, detected, polygons, res,
-      {l1.str(), l2.str(), "true rooms: pastel; detected: outline + fill, numbered in order"});
+      {l1.str(), l2.str(), "true rooms: pastel, tN = truth label N; detected: outline + fill, numbered in order"});
   row->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const double px_m2 = res * res;

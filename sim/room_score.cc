@@ -286,6 +286,7 @@ void WriteRoomsPicture(const std::string& path, const GrayImage& map, const Labe
         px = cv::Vec3b(g, g, g);
       } else {
         if (truth.labels[i] > 0) px = PastelColour(truth.labels[i]);
+        else px = cv::Vec3b(90, 90, 90);
         if (detected.labels[i] > 0) {
           const cv::Vec3b d = StrongColour(detected.labels[i]);
           for (int k = 0; k < 3; ++k) {
@@ -295,6 +296,27 @@ void WriteRoomsPicture(const std::string& path, const GrayImage& map, const Labe
       }
       img(r, c) = px;
     }
+  }
+  // True rooms: each numbered (its label in the bench's JSON) in small grey type at its
+  // centre, so that a missed one can be found; the lines that divide them (free on the
+  // map, in no true room) drawn dark.
+  std::vector<double> sum_c(static_cast<std::size_t>(truth.count) + 1, 0.0),
+      sum_r(sum_c.size(), 0.0), n_px(sum_c.size(), 0.0);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const int l = truth.labels[static_cast<std::size_t>(r) * w + c];
+      if (l <= 0 || l > truth.count) continue;
+      sum_c[static_cast<std::size_t>(l)] += c;
+      sum_r[static_cast<std::size_t>(l)] += r;
+      n_px[static_cast<std::size_t>(l)] += 1.0;
+    }
+  }
+  for (int l = 1; l <= truth.count; ++l) {
+    const auto k = static_cast<std::size_t>(l);
+    if (n_px[k] <= 0.0) continue;
+    cv::putText(img, "t" + std::to_string(l),
+                cv::Point(static_cast<int>(sum_c[k] / n_px[k]) - 8, static_cast<int>(sum_r[k] / n_px[k]) + 16),
+                cv::FONT_HERSHEY_PLAIN, 0.8, cv::Scalar(110, 110, 110), 1, cv::LINE_AA);
   }
   // Outlines in sub-pixel coordinates: column = x / res - 0.5, row = h - 0.5 - y / res.
   constexpr int kShift = 4;

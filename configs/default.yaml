@@ -21,7 +21,7 @@ sensor: scanner360
 #   enabled (true | false), method (gicp | ndt | point_to_plane), odometry (true | false),
 #   voxel_m, map_radius_m, map_max_points, max_correspondence_m,
 #   fine_correspondence_m, coarse_factor, near_retry (true | false),
-#   max_iterations, ndt_resolution_m, inlier_m, min_overlap, max_rmse_m, max_jump_m,
+#   prefer_near_fit (true | false), near_overlap_slack, max_iterations, ndt_resolution_m, inlier_m, min_overlap, max_rmse_m, max_jump_m,
 #   max_jump_per_m, max_jump_rad, max_jump_rad_per_m, max_jump_rad_per_rad, yaw_seeds
 # register:
 

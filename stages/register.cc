@@ -1,5 +1,6 @@
 #include "stages/register.h"
 
+#include <Eigen/Eigenvalues>
 #include <pcl/common/io.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
@@ -176,6 +178,8 @@ void RegisterOptions::Validate() const {
   RequireOption(min_overlap >= 0.0 && min_overlap <= 1.0, "register.min_overlap",
                 "must be in [0, 1]");
   RequireOption(max_rmse_m > 0.0 && max_rmse_m <= 5.0, "register.max_rmse_m", "must be in (0, 5] m");
+  RequireOption(near_overlap_slack >= 0.0 && near_overlap_slack <= 1.0,
+                "register.near_overlap_slack", "must be in [0, 1]");
   RequireOption(max_jump_m >= 0.0 && max_jump_m <= 100.0, "register.max_jump_m",
                 "must be in [0, 100] m");
   RequireOption(max_jump_per_m >= 0.0 && max_jump_per_m <= 10.0, "register.max_jump_per_m",
@@ -359,9 +363,14 @@ class Aligner {
 // of a target point, their RMS distance, and the median distance of all of them.
 struct Score {
   double overlap = 0.0, rmse_m = 0.0, median_m = 0.0;
+  // Over the inliers, the sum of n n^T of the horizontal part of their map points'
+  // normals: how well the pairs pin the pose's horizontal translation, per direction.
+  Eigen::Matrix2d horizontal_information = Eigen::Matrix2d::Zero();
+  int inliers = 0;
 };
 Score ScoreFit(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& source_sensor,
-               const Eigen::Isometry3d& T, double inlier_m) {
+               const Eigen::Isometry3d& T, double inlier_m,
+               const pcl::PointCloud<pcl::PointNormal>* normals = nullptr) {
   Score score;
   const Eigen::Isometry3f Tf = T.cast<float>();
   std::vector<int> index(1);
@@ -379,8 +388,14 @@ Score ScoreFit(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& source_
     if (d2[0] <= limit2) {
       ++inliers;
       sum2 += d2[0];
+      if (normals) {
+        const pcl::PointNormal& n = (*normals)[static_cast<std::size_t>(index[0])];
+        const Eigen::Vector2d h(n.normal_x, n.normal_y);
+        if (h.allFinite()) score.horizontal_information += h * h.transpose();
+      }
     }
   }
+  score.inliers = inliers;
   score.overlap = source_sensor.empty() ? 0.0 : static_cast<double>(inliers) / source_sensor.size();
   score.rmse_m = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
   if (!all2.empty()) {
@@ -564,6 +579,32 @@ RegisterResult Registration::Run(const Scan& scan) {
       r.note = "registered without the coarse stage (" + checked.why + " with it)";
       fit = near_fit;
       checked = std::move(near_checked);
+    }
+  }
+  // Two alignments may fit the map about as well, one of them far from the seed: a
+  // corridor's walls hold the pose across it but hardly along it, and the coarse stage
+  // may slide the scan by a door's pitch. A fit that moves the seed farther than
+  // max_jump_m is therefore set against one from the seed without the coarse stage;
+  // where that one passes, nearer to the seed by more than inlier_m, with an overlap at
+  // most near_overlap_slack below, the odometry decides for it.
+  if (checked.status == RegisterResult::Status::kRegistered && options_.prefer_near_fit && !ndt &&
+      options_.coarse_factor > 1.0 && options_.odometry) {
+    const double moved_m = (T_seed.inverse() * fit.T_world_sensor).translation().norm();
+    if (moved_m > options_.max_jump_m) {
+      const Fit near_fit = run_schedule({options_.max_correspondence_m, fine_m});
+      Checked near_checked = check(near_fit);
+      const double near_moved_m = (T_seed.inverse() * near_fit.T_world_sensor).translation().norm();
+      if (near_checked.status == RegisterResult::Status::kRegistered &&
+          near_moved_m < moved_m - options_.inlier_m &&
+          near_checked.score.overlap >= checked.score.overlap - options_.near_overlap_slack) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf),
+                      "registered without the coarse stage: it fits as well %.2f m nearer the seed",
+                      moved_m - near_moved_m);
+        r.note = buf;
+        fit = near_fit;
+        checked = std::move(near_checked);
+      }
     }
   }
   r.status = checked.status;

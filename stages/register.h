@@ -45,6 +45,14 @@ struct RegisterOptions {
   // 0.036 to 0.005 m, and a path on which 17 fits were refused in a row (0.59 m) to
   // 0.005 m.
   bool near_retry = true;
+  // With odometry, a fit that passes but moves the seed farther than max_jump_m is also
+  // set against the near-to-fine fit from the seed (prefer_near_fit); that one is used
+  // where it passes, lies nearer to the seed by more than inlier_m and its overlap is at
+  // most near_overlap_slack below (a corridor aliases along its length). On the office
+  // with drift, seed 3: used poses' RMSE 0.632 -> 0.026 m (a scan at a corridor's end had
+  // slid 1.1 m along it); seed 1 unchanged (0.005 m).
+  bool prefer_near_fit = true;
+  double near_overlap_slack = 0.03;
   int max_iterations = 50;           // of the fit
   double ndt_resolution_m = 1.0;     // NDT cell edge
   // The fit is accepted when, after it, at least min_overlap of the scan's points have a
@@ -81,6 +89,8 @@ struct RegisterOptions {
     v("fine_correspondence_m", fine_correspondence_m);
     v("coarse_factor", coarse_factor);
     v("near_retry", near_retry);
+    v("prefer_near_fit", prefer_near_fit);
+    v("near_overlap_slack", near_overlap_slack);
     v("max_iterations", max_iterations);
     v("ndt_resolution_m", ndt_resolution_m);
     v("inlier_m", inlier_m);

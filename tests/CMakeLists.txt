@@ -33,6 +33,7 @@ roomex_test(roomex_io_drivers_test
 roomex_test(roomex_sim_test
   SOURCES sim/world_test.cc sim/scanner_test.cc sim/robot_test.cc sim/room_score_test.cc
           sim/coverage_test.cc sim/world_generator_test.cc sim/odometry_test.cc sim/world_octomap_test.cc
+          sim/register_office_test.cc
   DEPS roomex_sim roomex_octomap)
 roomex_test(roomex_pipeline_test
   SOURCES stages/synthetic.cc pipeline/explorer_test.cc

@@ -335,17 +335,23 @@ TEST(RegistrationTest, TheLocalMapStaysWithinItsLimitAndEveryMethodGivesAFiniteP
 }
 
 TEST(RegisterOptionsTest, OutOfRangeValuesAreRefusedByName) {
+  auto refused_as = [](const RegisterOptions& o) {
+    try {
+      o.Validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
   RegisterOptions o;
   o.voxel_m = 0.0;
-  try {
-    o.Validate();
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("register.voxel_m"), std::string::npos);
-  }
+  EXPECT_NE(refused_as(o).find("register.voxel_m"), std::string::npos);
   o = RegisterOptions();
   o.map_max_points = 1 << 30;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_NE(refused_as(o).find("register.map_max_points"), std::string::npos);
+  o = RegisterOptions();
+  o.near_overlap_slack = 1.5;
+  EXPECT_NE(refused_as(o).find("register.near_overlap_slack"), std::string::npos);
 }
 
 TEST(TrajectoryErrorTest, GivesTheRmsAndLargestErrorInPositionAndHeading) {

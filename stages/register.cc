@@ -412,9 +412,13 @@ RegisterResult Registration::Run(const Scan& scan) {
   const Eigen::Isometry3d& T_reported = scan.T_world_sensor;
   r.T_world_sensor = T_reported;
   r.T_world_seed = T_reported;
-  if (!options_.enabled || !scan.points_sensor) return r;
+  if (!options_.enabled) return r;
 
-  const Cloud::Ptr source = Downsample(*scan.points_sensor, options_.voxel_m);
+  // A scan without points keeps its seed (the reported pose with the last correction,
+  // not the bare odometry) and its leg counts towards the jump bound, as one with too
+  // few points to fit.
+  const Cloud::Ptr source =
+      scan.points_sensor ? Downsample(*scan.points_sensor, options_.voxel_m) : Cloud::Ptr(new Cloud);
   // The seed: the reported pose with the last correction, or (no odometry) the last pose.
   const Eigen::Isometry3d T_seed =
       !have_last_ ? T_reported : options_.odometry ? T_correction_ * T_reported : T_last_used_;

@@ -117,6 +117,23 @@ TEST(RegistrationTest, TheNextScanIsSeededWithTheCorrectionTheLastOneNeeded) {
   EXPECT_LT(third.correction_m, 0.03);
 }
 
+// A scan that came without points (a scanner's glitch) keeps the seed, which carries the
+// correction the last fit found, not the bare odometry 0.25 m off.
+TEST(RegistrationTest, AScanWithoutPointsKeepsTheCorrectedSeed) {
+  Registration reg(On());
+  const test::BoxWorld w = FurnishedRoom();
+  const Eigen::Isometry3d offset = PoseAt(0.25, 0, 0, 0);
+  reg.Run(ScanAt(w, PoseAt(2, 2, 0), PoseAt(2, 2, 0), 0));
+  ASSERT_EQ(reg.Run(ScanAt(w, PoseAt(3, 2, 0), offset * PoseAt(3, 2, 0), 1)).status,
+            RegisterResult::Status::kRegistered);
+  const Eigen::Isometry3d T_true = PoseAt(4, 3, 0.2);
+  Scan empty = ScanAt(w, T_true, offset * T_true, 2);
+  empty.points_sensor.reset();
+  const RegisterResult r = reg.Run(empty);
+  EXPECT_EQ(r.status, RegisterResult::Status::kTooFewPoints) << r.note;
+  EXPECT_LT((r.T_world_sensor.translation() - T_true.translation()).norm(), 0.03);
+}
+
 TEST(RegistrationTest, AFitThatJumpsFartherThanTheOdometryCanExplainFallsBackToTheSeed) {
   RegisterOptions o = On();
   o.max_jump_m = 0.05;

@@ -46,7 +46,9 @@ TEST(WorldGeneratorTest, TrueRoomsAreTheRoomsAskedForAndTileTheFloor) {
       ASSERT_EQ(r.polygon.size(), 4u);  // boxes
       for (const Eigen::AlignedBox2d& other : boxes) {
         const Eigen::AlignedBox2d both = b.intersection(other);
-        if (!both.isEmpty()) EXPECT_LT(both.volume(), 1e-6) << n << " " << r.name;
+        if (!both.isEmpty()) {
+          EXPECT_LT(both.volume(), 1e-6) << n << " " << r.name;
+        }
       }
       boxes.push_back(b);
       area += b.volume();

@@ -591,8 +591,9 @@ RegisterResult Registration::Run(const Scan& scan) {
   // max_jump_m is therefore set against one from the seed without the coarse stage;
   // where that one passes, nearer to the seed by more than inlier_m, with an overlap at
   // most near_overlap_slack below, the odometry decides for it.
+  // (A fit that is the near one already, from the retry above, has nothing to compare.)
   if (checked.status == RegisterResult::Status::kRegistered && options_.prefer_near_fit && !ndt &&
-      options_.coarse_factor > 1.0 && options_.odometry) {
+      options_.coarse_factor > 1.0 && options_.odometry && r.note.empty()) {
     const double moved_m = (T_seed.inverse() * fit.T_world_sensor).translation().norm();
     if (moved_m > options_.max_jump_m) {
       const Fit near_fit = run_schedule({options_.max_correspondence_m, fine_m});

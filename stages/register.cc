@@ -1,6 +1,5 @@
 #include "stages/register.h"
 
-#include <Eigen/Eigenvalues>
 #include <pcl/common/io.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -13,7 +12,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
@@ -363,14 +361,9 @@ class Aligner {
 // of a target point, their RMS distance, and the median distance of all of them.
 struct Score {
   double overlap = 0.0, rmse_m = 0.0, median_m = 0.0;
-  // Over the inliers, the sum of n n^T of the horizontal part of their map points'
-  // normals: how well the pairs pin the pose's horizontal translation, per direction.
-  Eigen::Matrix2d horizontal_information = Eigen::Matrix2d::Zero();
-  int inliers = 0;
 };
 Score ScoreFit(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& source_sensor,
-               const Eigen::Isometry3d& T, double inlier_m,
-               const pcl::PointCloud<pcl::PointNormal>* normals = nullptr) {
+               const Eigen::Isometry3d& T, double inlier_m) {
   Score score;
   const Eigen::Isometry3f Tf = T.cast<float>();
   std::vector<int> index(1);
@@ -388,14 +381,8 @@ Score ScoreFit(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& source_
     if (d2[0] <= limit2) {
       ++inliers;
       sum2 += d2[0];
-      if (normals) {
-        const pcl::PointNormal& n = (*normals)[static_cast<std::size_t>(index[0])];
-        const Eigen::Vector2d h(n.normal_x, n.normal_y);
-        if (h.allFinite()) score.horizontal_information += h * h.transpose();
-      }
     }
   }
-  score.inliers = inliers;
   score.overlap = source_sensor.empty() ? 0.0 : static_cast<double>(inliers) / source_sensor.size();
   score.rmse_m = inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0;
   if (!all2.empty()) {
@@ -587,7 +574,7 @@ RegisterResult Registration::Run(const Scan& scan) {
   }
   // Two alignments may fit the map about as well, one of them far from the seed: a
   // corridor's walls hold the pose across it but hardly along it, and the coarse stage
-  // may slide the scan by a door's pitch. A fit that moves the seed farther than
+  // may slide the scan along it. A fit that moves the seed farther than
   // max_jump_m is therefore set against one from the seed without the coarse stage;
   // where that one passes, nearer to the seed by more than inlier_m, with an overlap at
   // most near_overlap_slack below, the odometry decides for it.

@@ -52,7 +52,7 @@ sensor: scanner360
 # nbv2d: the 2D next best view of eq. 3, I_j = k1 / d_j + k2 * sum_i alpha_ij.
 #   candidate_distance_m, search_step_m, search_max_m, k1, k2, visited_radius_m,
 #   min_path_m, closed_probe_m, min_open_fraction, unreachable_retries, fallback_radius_m,
-#   peek_gain_m, unbacked_edge_m, exact_path_m
+#   peek_gain_m, unbacked_edge_m, exact_path_m, min_gain_m2
 # nbv2d:
 
 # rooms: room detection, Algorithm 1 of paper section 3 (lambda = doorway_m,

@@ -355,7 +355,8 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
   }
   timer.Lap("nbv2d");
   for (const Candidate& c : d.nbv2d.candidates)
-    d.open_jump_edges += c.status != Candidate::Status::kClosed;
+    d.open_jump_edges +=
+        c.status != Candidate::Status::kClosed && c.status != Candidate::Status::kNoGain;
   d.planner = Decision::Planner::k2d;
   d.kind = Decision::Kind::kExplorationDone;
   if (d.nbv2d.best >= 0) {

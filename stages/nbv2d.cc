@@ -30,6 +30,7 @@ const char* ToString(Candidate::Status s) {
     case Candidate::Status::kUnreachable: return "unreachable";
     case Candidate::Status::kVisited: return "visited";
     case Candidate::Status::kClosed: return "closed";
+    case Candidate::Status::kNoGain: return "no_gain";
   }
   return "?";
 }
@@ -55,6 +56,8 @@ void Nbv2dOptions::Validate() const {
   RequireOption(search_step_m >= 0.001, "nbv2d.search_step_m", "must be at least 0.001 m");
   RequireOption(search_max_m / search_step_m <= 10000.0, "nbv2d.search_step_m",
                 "with nbv2d.search_max_m gives more than 10000 search steps per candidate");
+  RequireOption(min_gain_m2 >= 0.0 && min_gain_m2 <= 1000.0, "nbv2d.min_gain_m2",
+                "must be in [0, 1000] m^2");
   RequireOption(min_open_fraction >= 0.0 && min_open_fraction <= 1.0, "nbv2d.min_open_fraction",
           "must be in [0, 1]");
 }
@@ -71,6 +74,32 @@ double OpenFraction(const JumpEdge& je, const OccupancyGrid& grid, double probe_
     open += !grid.Explored(c) && !grid.Occupied(c);
   }
   return static_cast<double>(open) / samples;
+}
+
+double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double range_m,
+                        double stop_at_m2) {
+  const double res = grid.resolution_m();
+  if (!(range_m > 0.0) || !std::isfinite(range_m)) return 0.0;
+  const int rays = static_cast<int>(
+      std::clamp(std::ceil(2.0 * M_PI * range_m / (4.0 * res)), 360.0, 3600.0));
+  const int steps = static_cast<int>(std::min(std::ceil(range_m / res), 100000.0));
+  const double step = range_m / steps, dtheta = 2.0 * M_PI / rays;
+  double area_m2 = 0.0;
+  for (int k = 0; k < rays; ++k) {
+    const Vec2 u(std::cos(k * dtheta), std::sin(k * dtheta));
+    for (int i = 1; i <= steps; ++i) {
+      const double r = i * step;
+      const CellIndex c = grid.ToCell(p_world + r * u);
+      if (!grid.Inside(c)) {  // beyond the grid nothing is explored: the ray's sector
+        area_m2 += 0.5 * dtheta * (range_m * range_m - (r - step) * (r - step));
+        break;
+      }
+      if (grid.Occupied(c)) break;
+      if (!grid.Explored(c)) area_m2 += r * dtheta * step;  // the ray's sector, one step
+    }
+    if (stop_at_m2 > 0.0 && area_m2 >= stop_at_m2) break;
+  }
+  return area_m2;
 }
 
 double SubtendedAngleRad(const Vec2& c, const Segment2& e) {
@@ -335,9 +364,21 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
   // A far candidate scored with a lower bound of its path has an upper bound of its
   // score: while one of them leads, its path is made exact and it is scored again.
   // Each round makes one candidate exact, so at most n rounds.
+  // The leader must also see enough unexplored area (min_gain_m2); one that does not is
+  // passed over. Each round makes one candidate exact or passes one over: at most 2n.
   out.best = best_of();
-  while (out.best >= 0 && !out.candidates[out.best].path_exact) {
-    out.candidates[out.best] = Place(ctx, out.candidates[out.best].jump_edge, /*exact_only=*/true);
+  while (out.best >= 0) {
+    Candidate& c = out.candidates[out.best];
+    if (!c.path_exact) {
+      c = Place(ctx, c.jump_edge, /*exact_only=*/true);
+    } else if (options_.min_gain_m2 > 0.0) {
+      c.visible_unknown_m2 =
+          VisibleUnknownM2(grid, c.position_world, sensor_max_range_m_, options_.min_gain_m2);
+      if (c.visible_unknown_m2 >= options_.min_gain_m2) break;
+      c.status = Candidate::Status::kNoGain;
+    } else {
+      break;
+    }
     out.best = best_of();
   }
   return out;

@@ -51,6 +51,15 @@ struct Nbv2dOptions {
   // farther in is not: that edge is bounded by the nearer spot); the cost is bounded by
   // the near part of the map unless a far candidate wins. 0 = every path exact.
   double exact_path_m = 20.0;
+  // The chosen candidate must see at least this much unexplored area (VisibleUnknownM2
+  // from its spot, to the sensor's range); one that sees less is passed over (status
+  // no_gain) for the next best. A jump edge just over min_jump_edge_m long often hides
+  // only a pocket behind furniture or a wall's end, and a scan there adds nothing. On
+  // the 20 IPA maps: 1571 -> 1262 scans, every run done, least explored share 101.3%
+  // either way, plain P / R 0.953 / 0.944 -> 0.951 / 0.948, furnished 0.947 / 0.901 ->
+  // 0.946 / 0.901 (1.0 m^2: 1260 scans, furnished P 0.943; 2.0 m^2: 1230 scans, plain R
+  // 0.945, furnished IoU 0.820 -> 0.815). 0 = off.
+  double min_gain_m2 = 0.5;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
   template <typename Visitor>
@@ -69,12 +78,14 @@ struct Nbv2dOptions {
     v("peek_gain_m", peek_gain_m);
     v("unbacked_edge_m", unbacked_edge_m);
     v("exact_path_m", exact_path_m);
+    v("min_gain_m2", min_gain_m2);
   }
   void Validate() const;
 };
 
 struct Candidate {
-  enum class Status { kOk, kBlocked, kUnreachable, kVisited, kClosed };
+  // kNoGain: its spot sees less unexplored area than Nbv2dOptions::min_gain_m2.
+  enum class Status { kOk, kBlocked, kUnreachable, kVisited, kClosed, kNoGain };
   Vec2 position_world = Vec2::Zero();
   int jump_edge = -1;           // index into the jump edges
   double path_m = 0.0;          // d_j (a lower bound of it while path_exact is false)
@@ -82,6 +93,9 @@ struct Candidate {
   double distance_term = 0.0;   // k1 / d_j
   double angle_term = 0.0;      // k2 * sum_i alpha_ij
   double score = 0.0;           // I_j
+  // The unexplored area its spot sees (VisibleUnknownM2, counted until it reaches
+  // min_gain_m2); negative when it was not looked at (only the leaders are).
+  double visible_unknown_m2 = -1.0;
   Status status = Status::kOk;
 };
 const char* ToString(Candidate::Status s);
@@ -127,6 +141,13 @@ class Nbv2d {
 
 // The fraction of samples just beyond `e` (on its unexplored side) that are unknown.
 double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m);
+// The unexplored area a 360-degree scan from p_world would see within range_m: rays
+// over the grid (one per four cells of arc at range_m, 360 to 3600 of them, stepped a
+// cell at a time) stop at an obstacle and add the unexplored cells they pass; past the
+// grid's edge, the rest of a ray's sector counts. Counting stops once the area reaches
+// stop_at_m2 (> 0), so a spot that sees enough costs a few rays.
+double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double range_m,
+                        double stop_at_m2 = 0.0);
 
 // Stretches of EP's real boundary that no return backs: a wall line fitted across a door
 // seen at a grazing angle (the returns along the wall lie farther apart than the door is

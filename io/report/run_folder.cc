@@ -166,6 +166,7 @@ void RunFolder::AppendDecision(const Decision& d, const Pose2& robot, const std:
     json cj = {{"position", XyJson(c.position_world)},
                {"jump_edge", c.jump_edge},
                {"status", ToString(c.status)}};
+    if (c.visible_unknown_m2 >= 0.0) cj["visible_unknown_m2"] = c.visible_unknown_m2;
     if (c.status == Candidate::Status::kOk) {
       cj["path_m"] = c.path_m;
       if (!c.path_exact) cj["path_is_lower_bound"] = true;

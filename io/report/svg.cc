@@ -107,10 +107,12 @@ void WriteExplorationSvg(const std::string& path, const ExplorationFigure& f) {
     if (kind == EdgeKind::kReal)
       os << "<line x1=\"" << c.X(s.a.x()) << "\" y1=\"" << c.Y(s.a.y()) << "\" x2=\"" << c.X(s.b.x())
          << "\" y2=\"" << c.Y(s.b.y()) << "\" stroke=\"#1c2f5e\"/>\n";
-  // Closed jump edges (nothing unknown behind them) are drawn thin and dashed.
+  // Closed jump edges (nothing unknown behind them, or nothing its spot would see) are
+  // drawn thin and dashed.
   std::vector<char> closed(f.jump_edges.size(), 0);
   for (const Candidate& cd : f.candidates)
-    if (cd.status == Candidate::Status::kClosed && cd.jump_edge >= 0 &&
+    if ((cd.status == Candidate::Status::kClosed || cd.status == Candidate::Status::kNoGain) &&
+        cd.jump_edge >= 0 &&
         cd.jump_edge < static_cast<int>(closed.size()))
       closed[cd.jump_edge] = 1;
   for (std::size_t i = 0; i < f.jump_edges.size(); ++i) {

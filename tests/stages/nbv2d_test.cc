@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace roomex {
 namespace {
@@ -294,6 +296,71 @@ TEST(Nbv2dTest, BoundingFarPathsChoosesAsEveryPathExactAndSettlesLessWhenANearOn
       }
     }
   }
+}
+
+
+// Points every 2 cm along the segment a-b (a wall for MarkOccupied).
+std::vector<Vec2> WallPoints(const Vec2& a, const Vec2& b) {
+  std::vector<Vec2> pts;
+  const int n = static_cast<int>(std::ceil((b - a).norm() / 0.02));
+  for (int i = 0; i <= n; ++i) pts.push_back(a + (b - a) * (static_cast<double>(i) / n));
+  return pts;
+}
+
+// A walled room [0, 8] x [0, 9], explored, with two openings: a 0.8 m gap in its east
+// wall (x = 8, 4.6 < y < 5.4) onto a pocket 0.4 m deep, walled, that no scan has seen;
+// and a 2 m gap in its north wall (y = 9, 1 < x < 3) onto unexplored space. An inner
+// wall along y = 7 for 3.5 < x < 8 keeps the pocket's side from seeing the north gap.
+OccupancyGrid RoomWithAPocketAndAnOpening() {
+  GridOptions o;
+  OccupancyGrid g(o);
+  g.MarkExplored({{{0, 0}, {8, 0}, {8, 9}, {0, 9}}});
+  for (const auto& [a, b] : std::vector<std::pair<Vec2, Vec2>>{
+           {{0, 0}, {8, 0}}, {{0, 0}, {0, 9}}, {{8, 0}, {8, 4.6}}, {{8, 5.4}, {8, 9}},
+           {{0, 9}, {1, 9}}, {{3, 9}, {8, 9}}, {{3.5, 7}, {8, 7}},
+           {{8, 4.6}, {8.4, 4.6}}, {{8, 5.4}, {8.4, 5.4}}, {{8.4, 4.6}, {8.4, 5.4}}})
+    g.MarkOccupied(WallPoints(a, b));
+  g.UpdateTraversable();
+  return g;
+}
+
+TEST(Nbv2dTest, VisibleUnknownAreaIsTheUnexploredSpaceInSightWithinRange) {
+  const OccupancyGrid g = RoomWithAPocketAndAnOpening();
+  // From in front of the pocket: only the pocket (0.4 x 0.8 m, to a cell).
+  const double pocket = VisibleUnknownM2(g, {7.4, 5.0}, 30.0);
+  EXPECT_GT(pocket, 0.1);
+  EXPECT_LT(pocket, 0.45);
+  // From below the north gap: the space beyond it, up to the grid's edge and past it to
+  // the sensor's range (the gap subtends about 0.9 rad from (2, 8): ~400 m^2 at 30 m).
+  const double beyond = VisibleUnknownM2(g, {2.0, 8.0}, 30.0);
+  EXPECT_GT(beyond, 100.0);
+  // Within a range that ends inside the room, nothing unexplored is in sight.
+  EXPECT_DOUBLE_EQ(VisibleUnknownM2(g, {2.0, 4.0}, 2.0), 0.0);
+  // Counting stops once the area asked for is reached.
+  const double enough = VisibleUnknownM2(g, {2.0, 8.0}, 30.0, 5.0);
+  EXPECT_GE(enough, 5.0);
+  EXPECT_LT(enough, beyond);
+}
+
+// The pocket's edge is the nearest frontier, but a scan in front of it would see less
+// than min_gain_m2 of unexplored space: it is passed over for the north gap's.
+TEST(Nbv2dTest, ACandidateThatWouldSeeAlmostNothingUnexploredIsPassedOver) {
+  const OccupancyGrid g = RoomWithAPocketAndAnOpening();
+  const std::vector<JumpEdge> jumps = {{{{8, 4.6}, {8, 5.4}}}, {{{3, 9}, {1, 9}}}};
+  const Vec2 robot(6.5, 3.0);
+  const DistanceField df(g, robot);
+  ASSERT_GT(OpenFraction(jumps[0], g, 0.3), 0.99) << "the pocket is unknown behind its edge";
+  Nbv2dOptions off;
+  off.min_gain_m2 = 0.0;
+  const Nbv2dResult without = Nbv2d(off, 30.0).Run(jumps, g, df, {robot}, {});
+  EXPECT_EQ(without.best, 0) << "nearest: the paper's criterion takes the pocket";
+  const Nbv2dOptions on;  // min_gain_m2 = 0.5
+  const Nbv2dResult with = Nbv2d(on, 30.0).Run(jumps, g, df, {robot}, {});
+  EXPECT_EQ(with.candidates[0].status, Candidate::Status::kNoGain);
+  EXPECT_GE(with.candidates[0].visible_unknown_m2, 0.0);
+  EXPECT_LT(with.candidates[0].visible_unknown_m2, on.min_gain_m2);
+  EXPECT_EQ(with.best, 1);
+  EXPECT_GE(with.candidates[1].visible_unknown_m2, on.min_gain_m2);
 }
 
 }  // namespace

@@ -310,7 +310,14 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
   std::vector<JumpEdge> edges;
   for (const JumpEdge& e : d.jump_edges)
     if (!inside_done_room(e)) edges.push_back(e);
-  d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable(), s_.Blocked());
+  auto run_nbv2d = [&] {
+    d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable(), s_.Blocked(),
+                         s_.no_gain);
+    for (const Candidate& c : d.nbv2d.candidates)  // rays cast this time, and too few seen
+      if (c.status == Candidate::Status::kNoGain && c.visible_unknown_m2 >= 0.0)
+        s_.no_gain.push_back(c.position_world);
+  };
+  run_nbv2d();
   if (d.nbv2d.best < 0 && options_.nbv2d.unbacked_edge_m > 0.0) {
     // No frontier left among the jump edges: before the exploration may end, a wall line
     // that no return backs over a door's width is a frontier too.
@@ -320,7 +327,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
                            options_.polygon.jump_chain_turn_deg * M_PI / 180.0))
       if (!inside_done_room(e)) edges.push_back(e);
     if (edges.size() > n_jump) {
-      d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable(), s_.Blocked());
+      run_nbv2d();
       if (d.nbv2d.best >= 0)
         d.note += std::to_string(edges.size() - n_jump) +
                   " stretches of wall line no return backs taken as frontiers; ";
@@ -351,7 +358,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     s_.GiveUp(g, scan_id,
               "loop: chosen " + std::to_string(times_chosen) + " times, never scanned there");
     d.note += "goal given up after " + std::to_string(times_chosen - 1) + " visits short of it; ";
-    d.nbv2d = nbv2d_.Run(edges, s_.grid, distances, s_.visited, s_.Unreachable(), s_.Blocked());
+    run_nbv2d();
   }
   timer.Lap("nbv2d");
   for (const Candidate& c : d.nbv2d.candidates)

@@ -69,6 +69,9 @@ struct ExplorerState {
   MeasurementPolygon last_polygon;
   std::vector<Vec2> visited;          // scan positions so far
   std::vector<GivenUpGoal> given_up;  // goals given up (unreachable, loops, stalls), with why
+  // 2D goal spots that would see less than nbv2d.min_gain_m2 of unexplored space (what
+  // a spot sees only shrinks): their rays are not cast again.
+  std::vector<Vec2> no_gain;
   // Loop guard: 2D goals chosen so far and how often each spot was chosen.
   std::vector<std::pair<Vec2, int>> goals_chosen;
   // Stall guard: scans in a row on 2D goals, and the explored area before the first.

@@ -330,7 +330,8 @@ std::vector<JumpEdge> UnbackedRealEdges(const std::vector<std::pair<Segment2, Ed
 
 Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                        const DistanceField& distances, const std::vector<Vec2>& visited,
-                       const std::vector<Vec2>& failed, const std::vector<Vec2>& blocked) const {
+                       const std::vector<Vec2>& failed, const std::vector<Vec2>& blocked,
+                       const std::vector<Vec2>& no_gain) const {
   Nbv2dResult out;
   const int n = static_cast<int>(jump_edges.size());
   Context ctx{jump_edges,
@@ -365,17 +366,27 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
   // score: while one of them leads, its path is made exact and it is scored again.
   // Each round makes one candidate exact, so at most n rounds.
   // The leader must also see enough unexplored area (min_gain_m2); one that does not is
-  // passed over. Each round makes one candidate exact or passes one over: at most 2n.
+  // passed over. Its rays are cast before its path is made exact (far paths cost more).
+  // Each round passes one candidate over or makes one exact (a candidate whose exact
+  // placement moved it is looked at again): at most 3n rounds.
+  const NearPlaces seen_no_gain(no_gain, options_.visited_radius_m);
   out.best = best_of();
   while (out.best >= 0) {
     Candidate& c = out.candidates[out.best];
-    if (!c.path_exact) {
-      c = Place(ctx, c.jump_edge, /*exact_only=*/true);
-    } else if (options_.min_gain_m2 > 0.0) {
-      c.visible_unknown_m2 =
-          VisibleUnknownM2(grid, c.position_world, sensor_max_range_m_, options_.min_gain_m2);
-      if (c.visible_unknown_m2 >= options_.min_gain_m2) break;
-      c.status = Candidate::Status::kNoGain;
+    if (options_.min_gain_m2 > 0.0 && c.visible_unknown_m2 < 0.0) {
+      if (seen_no_gain.Near(c.position_world)) {
+        c.status = Candidate::Status::kNoGain;
+      } else {
+        c.visible_unknown_m2 =
+            VisibleUnknownM2(grid, c.position_world, sensor_max_range_m_, options_.min_gain_m2);
+        if (c.visible_unknown_m2 < options_.min_gain_m2) c.status = Candidate::Status::kNoGain;
+      }
+    } else if (!c.path_exact) {
+      const Candidate exact = Place(ctx, c.jump_edge, /*exact_only=*/true);
+      const bool same_spot = (exact.position_world - c.position_world).norm() < 1e-9;
+      const double seen_m2 = c.visible_unknown_m2;
+      c = exact;
+      if (same_spot) c.visible_unknown_m2 = seen_m2;
     } else {
       break;
     }

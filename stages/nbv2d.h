@@ -114,12 +114,15 @@ class Nbv2d {
   // reach them, or the loop and stall guards gave them up); a candidate within
   // visited_radius_m of either is spent. `blocked`, the failed goals the robot could not
   // reach, are passed over while an edge looks for its spot (unreachable_retries).
+  // `no_gain`, spots an earlier run found to see less than min_gain_m2 (the unexplored
+  // space a spot sees only shrinks as the map grows): a leader within visited_radius_m
+  // of one is passed over without casting its rays again.
   // `grid` must have an up-to-date traversable mask and `distances` must start at the
   // robot.
   Nbv2dResult Run(const std::vector<JumpEdge>& jump_edges, const OccupancyGrid& grid,
                   const DistanceField& distances, const std::vector<Vec2>& visited,
-                  const std::vector<Vec2>& failed,
-                  const std::vector<Vec2>& blocked = {}) const;
+                  const std::vector<Vec2>& failed, const std::vector<Vec2>& blocked = {},
+                  const std::vector<Vec2>& no_gain = {}) const;
 
  private:
   struct Context;

@@ -361,6 +361,13 @@ TEST(Nbv2dTest, ACandidateThatWouldSeeAlmostNothingUnexploredIsPassedOver) {
   EXPECT_LT(with.candidates[0].visible_unknown_m2, on.min_gain_m2);
   EXPECT_EQ(with.best, 1);
   EXPECT_GE(with.candidates[1].visible_unknown_m2, on.min_gain_m2);
+  // A spot found to see too little before is passed over without its rays: what a spot
+  // sees only shrinks as the map grows.
+  const Nbv2dResult again =
+      Nbv2d(on, 30.0).Run(jumps, g, df, {robot}, {}, {}, {with.candidates[0].position_world});
+  EXPECT_EQ(again.candidates[0].status, Candidate::Status::kNoGain);
+  EXPECT_LT(again.candidates[0].visible_unknown_m2, 0.0) << "not looked at again";
+  EXPECT_EQ(again.best, 1);
 }
 
 }  // namespace

@@ -362,13 +362,11 @@ Nbv2dResult Nbv2d::Run(const std::vector<JumpEdge>& jump_edges, const OccupancyG
         best = i;
     return best;
   };
-  // A far candidate scored with a lower bound of its path has an upper bound of its
-  // score: while one of them leads, its path is made exact and it is scored again.
-  // Each round makes one candidate exact, so at most n rounds.
-  // The leader must also see enough unexplored area (min_gain_m2); one that does not is
-  // passed over. Its rays are cast before its path is made exact (far paths cost more).
-  // Each round passes one candidate over or makes one exact (a candidate whose exact
-  // placement moved it is looked at again): at most 3n rounds.
+  // The leader must see enough unexplored area (min_gain_m2), or it is passed over; and a
+  // far candidate scored with a lower bound of its path has an upper bound of its score:
+  // while one of them leads, its path is made exact and it is scored again. The rays come
+  // first (a far path costs more). Each round passes one candidate over or makes one
+  // exact (one that exact placement moved is looked at again): at most 3n rounds.
   const NearPlaces seen_no_gain(no_gain, options_.visited_radius_m);
   out.best = best_of();
   while (out.best >= 0) {

@@ -55,10 +55,11 @@ struct Nbv2dOptions {
   // from its spot, to the sensor's range); one that sees less is passed over (status
   // no_gain) for the next best. A jump edge just over min_jump_edge_m long often hides
   // only a pocket behind furniture or a wall's end, and a scan there adds nothing. On
-  // the 20 IPA maps: 1571 -> 1262 scans, every run done, least explored share 101.3%
-  // either way, plain P / R 0.953 / 0.944 -> 0.951 / 0.948, furnished 0.947 / 0.901 ->
-  // 0.946 / 0.901 (1.0 m^2: 1260 scans, furnished P 0.943; 2.0 m^2: 1230 scans, plain R
-  // 0.945, furnished IoU 0.820 -> 0.815). 0 = off.
+  // the 20 IPA maps: 1571 -> 1275 scans, every run done, least explored share 101.3%
+  // either way, plain P / R 0.953 / 0.944 -> 0.951 / 0.947, furnished 0.947 / 0.901 ->
+  // 0.944 / 0.902; from random starts (seeds 1-6) 9458 -> 7765 scans, least explored
+  // 0.881 -> 0.991. A first version at 1.0 m^2 gave about the same, at 2.0 m^2 plain R
+  // 0.945 and furnished IoU 0.820 -> 0.815. 0 = off (the paper's criterion alone).
   double min_gain_m2 = 0.5;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).

@@ -94,8 +94,8 @@ double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double r
         area_m2 += 0.5 * dtheta * (range_m * range_m - (r - step) * (r - step));
         break;
       }
-      if (grid.Occupied(c)) break;
-      if (!grid.Explored(c)) area_m2 += r * dtheta * step;  // the ray's sector, one step
+      if (grid.Wall(c)) break;
+      if (!grid.Explored(c) && !grid.Occupied(c)) area_m2 += r * dtheta * step;  // the ray's sector, one step
     }
     if (stop_at_m2 > 0.0 && area_m2 >= stop_at_m2) break;
   }

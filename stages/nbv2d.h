@@ -55,11 +55,11 @@ struct Nbv2dOptions {
   // from its spot, to the sensor's range); one that sees less is passed over (status
   // no_gain) for the next best. A jump edge just over min_jump_edge_m long often hides
   // only a pocket behind furniture or a wall's end, and a scan there adds nothing. On
-  // the 20 IPA maps: 1571 -> 1275 scans, every run done, least explored share 101.3%
-  // either way, plain P / R 0.953 / 0.944 -> 0.951 / 0.947, furnished 0.947 / 0.901 ->
-  // 0.944 / 0.902; from random starts (seeds 1-6) 9458 -> 7765 scans, least explored
-  // 0.881 -> 0.991. A first version at 1.0 m^2 gave about the same, at 2.0 m^2 plain R
-  // 0.945 and furnished IoU 0.820 -> 0.815. 0 = off (the paper's criterion alone).
+  // the 20 IPA maps: 1571 -> 1362 scans, every run done, least explored share 101.3% ->
+  // 101.4%, plain P / R / IoU 0.953 / 0.944 / 0.862 -> 0.953 / 0.948 / 0.868, furnished
+  // 0.947 / 0.901 / 0.820 -> 0.947 / 0.902 / 0.827. A first version whose rays stopped at
+  // any obstacle took 1275 scans (plain IoU 0.853), but on geb079 it saw 177 m^2 where
+  // the robot sees 231 without the check (now 198). 0 = off (the paper's criterion).
   double min_gain_m2 = 0.5;
   // Every field, by its config key (io/config reads them through this; a test checks
   // that the list covers the whole struct).
@@ -147,8 +147,11 @@ class Nbv2d {
 double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m);
 // The unexplored area a 360-degree scan from p_world would see within range_m: rays
 // over the grid (one per four cells of arc at range_m, 360 to 3600 of them, stepped a
-// cell at a time) stop at an obstacle and add the unexplored cells they pass; past the
-// grid's edge, the rest of a ray's sector counts. Counting stops once the area reaches
+// cell at a time) stop at a wall (kWall: a return of the high band) and add the
+// unexplored free cells they pass; past the grid's edge, the rest of a ray's sector
+// counts. Furniture does not stop them: the scanner sees over what stands below its
+// height, and a cell an obstacle fills at one height of the robot's band may be open at
+// the scanner's (on geb079 the robot looks into offices through holes in their walls). Counting stops once the area reaches
 // stop_at_m2 (> 0), so a spot that sees enough costs a few rays.
 double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double range_m,
                         double stop_at_m2 = 0.0);

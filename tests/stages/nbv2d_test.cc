@@ -311,6 +311,7 @@ std::vector<Vec2> WallPoints(const Vec2& a, const Vec2& b) {
 // wall (x = 8, 4.6 < y < 5.4) onto a pocket 0.4 m deep, walled, that no scan has seen;
 // and a 2 m gap in its north wall (y = 9, 1 < x < 3) onto unexplored space. An inner
 // wall along y = 7 for 3.5 < x < 8 keeps the pocket's side from seeing the north gap.
+// A table (an obstacle below the high band, not a wall) stands before the north gap.
 OccupancyGrid RoomWithAPocketAndAnOpening() {
   GridOptions o;
   OccupancyGrid g(o);
@@ -318,8 +319,11 @@ OccupancyGrid RoomWithAPocketAndAnOpening() {
   for (const auto& [a, b] : std::vector<std::pair<Vec2, Vec2>>{
            {{0, 0}, {8, 0}}, {{0, 0}, {0, 9}}, {{8, 0}, {8, 4.6}}, {{8, 5.4}, {8, 9}},
            {{0, 9}, {1, 9}}, {{3, 9}, {8, 9}}, {{3.5, 7}, {8, 7}},
-           {{8, 4.6}, {8.4, 4.6}}, {{8, 5.4}, {8.4, 5.4}}, {{8.4, 4.6}, {8.4, 5.4}}})
+           {{8, 4.6}, {8.4, 4.6}}, {{8, 5.4}, {8.4, 5.4}}, {{8.4, 4.6}, {8.4, 5.4}}}) {
     g.MarkOccupied(WallPoints(a, b));
+    g.MarkWalls(WallPoints(a, b));
+  }
+  g.MarkOccupied(WallPoints({1.5, 8.5}, {2.5, 8.5}));
   g.UpdateTraversable();
   return g;
 }
@@ -332,6 +336,7 @@ TEST(Nbv2dTest, VisibleUnknownAreaIsTheUnexploredSpaceInSightWithinRange) {
   EXPECT_LT(pocket, 0.45);
   // From below the north gap: the space beyond it, up to the grid's edge and past it to
   // the sensor's range (the gap subtends about 0.9 rad from (2, 8): ~400 m^2 at 30 m).
+  // The table does not hide it: the scanner sees over what stands below the high band.
   const double beyond = VisibleUnknownM2(g, {2.0, 8.0}, 30.0);
   EXPECT_GT(beyond, 100.0);
   // Within a range that ends inside the room, nothing unexplored is in sight.

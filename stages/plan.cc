@@ -223,6 +223,54 @@ DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const Pl
   open_.emplace_back(static_cast<double>(dist_m_[si]), si);
 }
 
+DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const PlanOptions& options,
+                             const Eigen::AlignedBox2d& toward_world)
+    : DistanceField(g, start, options) {
+  if (!toward_world.isEmpty()) Retarget(toward_world);
+}
+
+void DistanceField::Retarget(const Eigen::AlignedBox2d& toward_world) {
+  // The open cells keep their distances and take keys for the new box. An entry whose key
+  // is above its cell's distance plus the old heuristic is a longer way pushed before a
+  // shorter one: dropped, as the search would skip it (under the new keys it could not
+  // be told from the cell's own entry). Both heuristics are consistent, so every cell
+  // settled so far keeps its final distance.
+  std::vector<std::pair<double, std::size_t>> open;
+  open.reserve(open_.size());
+  for (const auto& [key, idx] : open_)
+    if (key <= dist_m_[idx] + Heuristic(idx)) open.emplace_back(key, idx);
+  targeted_ = true;
+  toward_ = toward_world;
+  for (auto& [key, idx] : open) key = dist_m_[idx] + Heuristic(idx);
+  std::make_heap(open.begin(), open.end(), std::greater<>());
+  open_ = std::move(open);
+}
+
+double DistanceField::LowerBoundM(const Vec2& p) const {
+  if (!start_ok_) return std::numeric_limits<double>::infinity();
+  const int w = grid_->width();
+  const Vec2 start = grid_->ToWorld(
+      CellIndex{static_cast<int>(start_idx_ % w), static_cast<int>(start_idx_ / w)});
+  // A path runs between cell centres, each step no shorter than the line it covers.
+  const double line_m = (grid_->ToWorld(grid_->ToCell(p)) - start).norm();
+  return std::max(0.0, dist_m_[start_idx_] + line_m - 1e-3);
+}
+
+double DistanceField::Heuristic(std::size_t idx) const {
+  if (!targeted_ || toward_.isEmpty()) return 0.0;
+  const int w = grid_->width();
+  return toward_.exteriorDistance(
+      grid_->ToWorld(CellIndex{static_cast<int>(idx % w), static_cast<int>(idx / w)}));
+}
+
+bool DistanceField::Final(std::size_t idx) const {
+  // Every open cell n has a key of at least open_.front(): a way to idx through n is at
+  // least dist(n) + |n - idx| >= key(n) - Heuristic(idx) (the heuristic grows by no more
+  // than the straight-line distance), so once the least key less idx's heuristic is no
+  // less than idx's tentative distance, no shorter way to it is left to find.
+  return open_.empty() || open_.front().first - Heuristic(idx) >= dist_m_[idx];
+}
+
 bool DistanceField::Enterable(const CellIndex& n) const {
   const OccupancyGrid& g = *grid_;
   return Passable(g, n, options_) ||
@@ -235,13 +283,15 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
   const int w = g.width();
   const double res = g.resolution_m();
   const std::greater<> later;
-  // Every cell still open is at least open_.front() away: once that is no less than the
-  // cell's tentative distance, no shorter path to it is left to find.
-  while (!open_.empty() && open_.front().first < dist_m_[idx] && open_.front().first <= limit_m) {
+  // Every cell still open is at least open_.front() away (for a targeted field, its key
+  // bounds the way through it, see Final). The steps cost their length, so the
+  // heuristic is consistent and a cell's distance is final once it is taken off the heap.
+  while (!Final(idx) && open_.front().first <= limit_m) {
     std::pop_heap(open_.begin(), open_.end(), later);
-    const auto [f, at] = open_.back();
+    const auto [key, at] = open_.back();
     open_.pop_back();
-    if (f > dist_m_[at]) continue;
+    const double f = dist_m_[at];  // its distance
+    if (key > f + Heuristic(at)) continue;  // a longer way to it, pushed before
     ++settled_;
     const CellIndex c{static_cast<int>(at % w), static_cast<int>(at / w)};
     for (int d = 0; d < 8; ++d) {
@@ -255,7 +305,7 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
       const float nd = static_cast<float>(f + step);
       if (nd < dist_m_[ni]) {
         dist_m_[ni] = nd;
-        open_.emplace_back(static_cast<double>(nd), ni);
+        open_.emplace_back(static_cast<double>(nd) + Heuristic(ni), ni);
         std::push_heap(open_.begin(), open_.end(), later);
       }
     }
@@ -300,7 +350,7 @@ bool DistanceField::InPocket(std::size_t idx) const {
 
 void DistanceField::SettleOrProbe(std::size_t idx, double limit_m) const {
   Settle(idx, std::min(limit_m, kPocketProbeM));
-  if (limit_m <= kPocketProbeM || open_.empty() || open_.front().first >= dist_m_[idx]) return;
+  if (limit_m <= kPocketProbeM || Final(idx)) return;
   if (InPocket(idx)) return;
   Settle(idx, limit_m);
 }
@@ -332,10 +382,10 @@ double DistanceField::DistanceWithinM(const Vec2& p, double within_m, bool* exac
   if (!grid_->Inside(c)) return std::numeric_limits<double>::infinity();
   // Once DistanceM has answered a cell unreachable, a search without the shortcuts would
   // have settled every reachable cell: every answer is exact from then on, as it was.
-  if (answered_unreachable_) return DistanceM(p);
+  if (answered_unreachable_ || targeted_) return DistanceM(p);
   const std::size_t idx = grid_->Index(c);
   Settle(idx, within_m);
-  if (open_.empty() || open_.front().first >= dist_m_[idx]) return dist_m_[idx];
+  if (Final(idx)) return dist_m_[idx];
   // Every open cell is at least open_.front() from the start, and so is p.
   *exact = false;
   return open_.front().first;

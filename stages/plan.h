@@ -81,6 +81,14 @@ PlanResult PlanPath(const OccupancyGrid& grid, const Vec2& start, const Vec2& go
 class DistanceField {
  public:
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options = {});
+  // A field that settles towards `toward_world` first: cells in A*'s order, with the
+  // straight-line distance to the box as the heuristic. Every answer is as exact as the
+  // plain field's, but a query for a cell in the box settles about the ellipse between the
+  // start and the box rather than the whole disc out to it: the cost of the way to one
+  // far room, not of everything as far. (DistanceWithinM answers as DistanceM does: the
+  // order gives no bound on the cells left open.)
+  DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options,
+                const Eigen::AlignedBox2d& toward_world);
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
   // The same, settling cells no farther than `within_m` from the start: exact (and
   // *exact true) when p's distance is at most within_m or the search has run out of
@@ -89,7 +97,17 @@ class DistanceField {
   // After DistanceM has answered some cell unreachable, every answer is exact (a search
   // to that answer without the shortcuts would have settled every reachable cell).
   double DistanceWithinM(const Vec2& p_world, double within_m, bool* exact) const;
+  // A lower bound on DistanceM(p) that needs no search (the straight line from the start
+  // cell, less a millimetre for rounding); infinity when the start is not ok.
+  double LowerBoundM(const Vec2& p_world) const;
   bool start_ok() const { return start_ok_; }
+  // Settles towards `toward_world` from now on (an empty box: in the plain order, but the
+  // field stays one whose DistanceWithinM answers as DistanceM). What is settled stays:
+  // the fields towards several boxes in turn share their work.
+  void Retarget(const Eigen::AlignedBox2d& toward_world);
+  // The search has run out of cells: every reachable cell is settled, and any query is
+  // answered at once.
+  bool exhausted() const { return open_.empty(); }
   std::size_t cells_settled() const { return settled_; }
   // Cells found in pockets (cut off, known unreachable without a full search).
   std::size_t pocket_cells() const { return pocket_cells_; }
@@ -108,6 +126,11 @@ class DistanceField {
   void SettleOrProbe(std::size_t idx, double limit_m) const;
   // Settles cells until cell idx is final or the nearest open cell is beyond limit_m.
   void Settle(std::size_t idx, double limit_m) const;
+  // The search's heuristic at cell idx: the distance from its centre to toward_ (0 for a
+  // plain field). A lower bound on the way from it to any cell in the box.
+  double Heuristic(std::size_t idx) const;
+  // Whether no open cell can lead to a shorter way to idx than the one found.
+  bool Final(std::size_t idx) const;
   // Infinity, noting that DistanceM has answered a cell inside the grid unreachable.
   double Unreachable() const;
   const OccupancyGrid* grid_;
@@ -125,6 +148,8 @@ class DistanceField {
   mutable bool answered_unreachable_ = false;
   std::size_t start_idx_ = 0;
   bool start_ok_ = false;
+  bool targeted_ = false;         // keys are distance + Heuristic, not the distance alone
+  Eigen::AlignedBox2d toward_;    // the box a targeted field settles towards
 };
 
 }  // namespace roomex

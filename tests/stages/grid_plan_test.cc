@@ -318,4 +318,35 @@ TEST(PlanTest, ALargeCutOffPartIsStillUnreachable) {
   EXPECT_NEAR(df.DistanceM({6, 5}), 4.0, 0.1);
 }
 
+// A 100 x 20 m floor: a corridor along its bottom (y < 4) and a hall above it, open to it
+// only at the far end (x > 98). From the middle of the corridor, the way to a box in the
+// hall runs along the corridor's one half and comes back along the hall. A field that
+// settles towards the box gives every distance the plain field gives, in the box and out
+// of it, but does not settle the corridor's other half.
+TEST(PlanTest, AFieldTowardsABoxAnswersExactlyAndSettlesTheWayThere) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {100, 0}, {100, 20}, {0, 20}}});
+  std::vector<Vec2> wall;
+  for (double x = 0.0; x <= 98.0; x += 0.02) wall.push_back({x, 4.0});
+  g.MarkOccupied(wall);
+  g.UpdateTraversable();
+  const Vec2 start(50, 2);
+  const Eigen::AlignedBox2d box(Vec2(90, 10), Vec2(94, 14));
+  const DistanceField plain(g, start), toward(g, start, PlanOptions{}, box);
+  for (const Vec2& p : {Vec2(92, 12), Vec2(90.5, 13.5), Vec2(93.9, 10.1)})
+    EXPECT_FLOAT_EQ(toward.DistanceM(p), plain.DistanceM(p)) << p.transpose();
+  // Round the wall's end, (48.3, 2.3) and then (-6.3, 7.7), in 8-connected steps.
+  EXPECT_NEAR(toward.DistanceM({92, 12}), 46.0 + M_SQRT2 * 2.3 + 1.4 + M_SQRT2 * 6.3, 0.5);
+  // The plain field settles the whole corridor (half of it is nearer than the box), the
+  // other about its one half.
+  EXPECT_LT(toward.cells_settled(), 0.7 * plain.cells_settled());
+  EXPECT_FALSE(toward.exhausted());
+  // Cells outside the box are exact too (their search goes on from where it stopped).
+  for (const Vec2& p : {Vec2(10, 15), Vec2(30, 1), Vec2(99, 19)})
+    EXPECT_FLOAT_EQ(toward.DistanceM(p), plain.DistanceM(p)) << p.transpose();
+  bool exact = false;
+  EXPECT_FLOAT_EQ(toward.DistanceWithinM({5, 18}, 1.0, &exact), plain.DistanceM({5, 18}));
+  EXPECT_TRUE(exact) << "a field towards a box answers bounded queries exactly";
+}
+
 }  // namespace roomex

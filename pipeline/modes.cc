@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "pipeline/explorer.h"
 #include "stages/ring.h"
@@ -289,12 +290,26 @@ class RoomsMode : public ModePolicy {
                                  : s->rooms[r].bbox.exteriorDistance(s->robot_xy),
                              r);
     std::sort(waiting.begin(), waiting.end());
+    // Each room's spots are looked up in a field that settles towards that room, one
+    // field retargeted room by room: the way to a far room costs about its corridor, not
+    // the whole disc out to it (the distances are the same). Unless the decision's own
+    // field has settled the whole map already.
+    std::unique_ptr<DistanceField> toward;
     for (const auto& [box_distance_m, r] : waiting) {
       const bool tried_enough =
           s->progress[r].entry_attempts >= st.options.room_entry.max_attempts;
+      const DistanceField* field = &distances;
+      if (!tried_enough && !distances.exhausted()) {
+        if (!toward)
+          toward = std::make_unique<DistanceField>(s->grid, s->robot_xy, st.options.plan,
+                                                   s->rooms[r].bbox);
+        else
+          toward->Retarget(s->rooms[r].bbox);
+        field = toward.get();
+      }
       const std::optional<Vec2> spot =
           tried_enough ? std::nullopt
-                       : st.room_entry.Run(s->rooms[r], s->grid, distances, s->Unreachable());
+                       : st.room_entry.Run(s->rooms[r], s->grid, *field, s->Unreachable());
       if (!spot) {
         s->progress[r].status = RoomProgress::Status::kUnreachable;
         s->progress[r].closed_because = RoomProgress::ClosedBecause::kCannotEnter;

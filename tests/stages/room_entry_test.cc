@@ -58,6 +58,52 @@ TEST(RoomEntryTest, ARoomTheRobotCannotReachHasNoSpot) {
   EXPECT_FALSE(RoomEntry(RoomEntryOptions{}).Run(r, g, df, {}).has_value());
 }
 
+// A walled hall from x = 0 to length_m, y = 0 to width_m, all of it explored; and the room
+// that is its stretch from x0 to x1.
+OccupancyGrid HallGrid(double length_m, double width_m) {
+  OccupancyGrid g(GridOptions{});
+  g.MarkExplored({{{0, 0}, {length_m, 0}, {length_m, width_m}, {0, width_m}}});
+  std::vector<Vec2> walls;
+  for (double x = 0; x <= length_m; x += 0.02) walls.insert(walls.end(), {{x, 0.0}, {x, width_m}});
+  for (double y = 0; y <= width_m; y += 0.02) walls.insert(walls.end(), {{0.0, y}, {length_m, y}});
+  g.MarkOccupied(walls);
+  g.UpdateTraversable();
+  return g;
+}
+Room HallStretch(double x0, double x1, double width_m) {
+  Room r = RoomOf({{x0, 0}, {x1, 0}, {x1, width_m}, {x0, width_m}});
+  r.cuboid = Eigen::AlignedBox3d(Eigen::Vector3d(x0, 0, 0), Eigen::Vector3d(x1, width_m, 2.3));
+  return r;
+}
+
+// A narrow room at the end of a 100 m corridor: its best spot has 0.5 m of clearance,
+// less than the path term (0.01 x 100 m) takes off its score. A room is not one the robot
+// cannot enter because it is far.
+TEST(RoomEntryTest, AFarRoomStillHasASpot) {
+  const OccupancyGrid g = HallGrid(101, 1.2);
+  const DistanceField df(g, {0.6, 0.6});
+  const std::optional<Vec2> spot =
+      RoomEntry(RoomEntryOptions{}).Run(HallStretch(99, 101, 1.2), g, df, {});
+  ASSERT_TRUE(spot.has_value());
+  EXPECT_NEAR(spot->y(), 0.6, 0.1);
+  EXPECT_GT(df.DistanceM(*spot) * RoomEntryOptions{}.path_weight,
+            g.DistanceToObstacleM(g.ToCell(*spot)));
+}
+
+// A 60 x 2 m hall entered from its one end: its best spots lie along its middle line, the
+// nearest of them best. Finding it must not search the hall to its far end.
+TEST(RoomEntryTest, ALongRoomIsNotSearchedToItsFarEnd) {
+  const OccupancyGrid g = HallGrid(60, 2);
+  const DistanceField df(g, {1.5, 1.0});
+  const std::optional<Vec2> spot =
+      RoomEntry(RoomEntryOptions{}).Run(HallStretch(0, 60, 2), g, df, {});
+  ASSERT_TRUE(spot.has_value());
+  EXPECT_NEAR(spot->y(), 1.0, 0.06);
+  EXPECT_LT(spot->x(), 3.0);
+  const double hall_cells = 60.0 * 2.0 / (g.resolution_m() * g.resolution_m());
+  EXPECT_LT(static_cast<double>(df.cells_settled()), 0.25 * hall_cells);
+}
+
 TEST(RoomEntryOptionsTest, RejectsBadValuesNamingTheField) {
   RoomEntryOptions o;
   o.step_cells = 0.1;

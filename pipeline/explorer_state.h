@@ -89,6 +89,9 @@ struct ExplorerState {
   // kMaxLoopsRemembered entries (then it starts over).
   static constexpr std::size_t kMaxLoopsRemembered = 4096;
   std::unordered_map<std::uint64_t, std::pair<double, double>> loops_short_of_explored;
+  // How many rooms the watershed found inside the loops it was asked about, by the free
+  // cells inside them (GridRoomDetector::RoomsInside).
+  RoomsInsideMemo rooms_inside;
   // The same for the final pass over the whole grid (run again only when they changed).
   std::size_t final_walls_revision = static_cast<std::size_t>(-1);
   double final_area_m2 = -1.0;

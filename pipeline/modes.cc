@@ -116,7 +116,8 @@ class RoomsMode : public ModePolicy {
     const bool check_loops = st.options.grid_rooms.check_wall_loops;
     auto explored_inside = [s, min_fraction, check_loops, &st](const Ring2& loop) {
       return EnoughExploredInside(loop, min_fraction, s) &&
-             (!check_loops || st.grid_room_detector.RoomsInside(s->grid, loop) <= 1);
+             (!check_loops ||
+              st.grid_room_detector.RoomsInside(s->grid, loop, &s->rooms_inside) <= 1);
     };
     Room room;
     while (st.room_detector.DetectNear(s->walls.lines(), s->rooms, s->robot_xy, &room,

@@ -503,7 +503,8 @@ void GridRoomDetector::GrowOverFurniture(const OccupancyGrid& grid, const std::v
   SetRoomPolygon(ring, area, room);
 }
 
-int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) const {
+int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop,
+                                  RoomsInsideMemo* memo) const {
   if (!options_.enabled || loop.size() < 3 || grid.width() < 3 || grid.height() < 3) return 1;
   Eigen::AlignedBox2d box;
   for (const Vec2& v : loop) box.extend(v);
@@ -521,6 +522,24 @@ int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) 
   Room as_room;
   as_room.polygon = loop;
   free_mask.setTo(0, RoomMask({as_room}, origin, res, w, h) == 0);
+  // The answer depends on the free cells inside the loop (and on where they lie): their
+  // FNV-1a hash with the image's place and size.
+  std::uint64_t fingerprint = 14695981039346656037ull;
+  auto mix = [&fingerprint](const void* data, std::size_t bytes) {
+    for (std::size_t i = 0; i < bytes; ++i) {
+      fingerprint ^= static_cast<const unsigned char*>(data)[i];
+      fingerprint *= 1099511628211ull;
+    }
+  };
+  if (memo) {
+    const int place[4] = {x0, y0, w, h};
+    mix(place, sizeof(place));
+    for (int y = 0; y < h; ++y) mix(free_mask.ptr(y), static_cast<std::size_t>(w));
+    if (const auto it = memo->answers.find(fingerprint); it != memo->answers.end()) {
+      ++memo->hits;
+      return it->second;
+    }
+  }
   const double door_m = DoorWidthM();
   const double min_area = MinAreaM2();
   cv::Mat1i labels;
@@ -531,6 +550,10 @@ int GridRoomDetector::RoomsInside(const OccupancyGrid& grid, const Ring2& loop) 
       if (labels(y, x) > 0) ++cells[static_cast<std::size_t>(labels(y, x))];
   int rooms = 0;
   for (int l = 1; l < n; ++l) rooms += cells[static_cast<std::size_t>(l)] * res * res >= min_area;
+  if (memo) {
+    if (memo->answers.size() >= RoomsInsideMemo::kMaxAnswers) memo->answers.clear();
+    memo->answers[fingerprint] = rooms;
+  }
   return rooms;
 }
 

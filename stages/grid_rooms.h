@@ -22,6 +22,7 @@
 // exploration, every region does, so that every explored cell ends in a room.
 #pragma once
 
+#include <unordered_map>
 #include <vector>
 
 #include "stages/grid.h"
@@ -126,6 +127,13 @@ struct RoomMerge {
   double opening_m = 0.0;  // the narrowest opening that joined two of them
 };
 
+// RoomsInside's answers by fingerprint; at most kMaxAnswers (then it starts over).
+struct RoomsInsideMemo {
+  static constexpr std::size_t kMaxAnswers = 4096;
+  std::unordered_map<std::uint64_t, int> answers;
+  std::size_t hits = 0;  // answers given from it
+};
+
 class GridRoomDetector {
  public:
   // `rooms` gives λ and A_min where the grid options leave them 0.
@@ -143,7 +151,11 @@ class GridRoomDetector {
   // How many rooms the watershed finds in the explored free space inside `loop` (regions
   // of at least A_min): a loop of Algorithm 1 that closes across an aisle narrower than λ
   // holds the rooms on both sides of it.
-  int RoomsInside(const OccupancyGrid& grid, const Ring2& loop) const;
+  // `memo` (kept by the caller from scan to scan): answers given before, by a fingerprint
+  // of the loop and of the free cells inside it; the same cells give the same answer
+  // without the watershed (Algorithm 1 asks about the same loops scan after scan).
+  int RoomsInside(const OccupancyGrid& grid, const Ring2& loop,
+                  RoomsInsideMemo* memo = nullptr) const;
   // The online window around `robot_world` (empty when window_m is 0).
   Eigen::AlignedBox2d WindowAround(const Vec2& robot_world) const;
   // Grows `room` (polygon, area, box, cuboid) over the obstacles inside it (see

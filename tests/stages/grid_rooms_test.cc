@@ -198,6 +198,24 @@ TEST(GridRoomsTest, ALoopAroundTwoRoomsHoldsTwoAndALoopAroundOneHoldsOne) {
   EXPECT_EQ(Detector().RoomsInside(g, {{0, 0}, {1.5, 0}, {1.5, 1.5}, {0, 1.5}}), 0);
 }
 
+// Asked again about a loop whose free cells have not changed, the memo answers; once the
+// cells inside change (the right room was half explored, now all of it), the watershed
+// runs again and answers for the cells as they are.
+TEST(GridRoomsTest, TheRoomsInsideALoopAreRememberedUntilItsCellsChange) {
+  const Ring2 both = {{0, 0}, {10.1, 0}, {10.1, 4}, {0, 4}};
+  RoomsInsideMemo memo;
+  const OccupancyGrid half = TwoRoomsGrid(/*unexplored_right_half=*/true);
+  const int first = Detector().RoomsInside(half, both, &memo);
+  EXPECT_EQ(first, Detector().RoomsInside(half, both));
+  EXPECT_EQ(memo.hits, 0u);
+  EXPECT_EQ(Detector().RoomsInside(half, both, &memo), first);
+  EXPECT_EQ(memo.hits, 1u);
+  const OccupancyGrid whole = TwoRoomsGrid();
+  EXPECT_EQ(Detector().RoomsInside(whole, both, &memo), 2);
+  EXPECT_EQ(memo.hits, 1u) << "the cells changed: not an answer from the memo";
+  EXPECT_EQ(Detector().RoomsInside(whole, {{0, 0}, {5.05, 0}, {5.05, 4}, {0, 4}}, &memo), 1);
+}
+
 // What the rooms leave out of the explored map is measured: nothing when both rooms are
 // known, the right room's area when only the left one is.
 TEST(GridRoomsTest, TheExploredAreaOutsideTheRoomsIsMeasured) {

@@ -284,7 +284,7 @@ Decision Explorer::Decide(int scan_id, StageTimes times, const std::string& note
     d.times_ms = std::move(times);
     return d;
   }
-  const DistanceField distances(s_.grid, s_.robot_xy, options_.plan, &s_.distance_scratch);
+  const DistanceField distances(s_.grid, s_.robot_xy, options_.plan);
   timer.Lap("plan");
 
   if (mode_->Decide3d(stages_, distances, &s_, &d, &times)) {

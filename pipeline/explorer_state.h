@@ -108,10 +108,6 @@ struct ExplorerState {
   long long polygon_heap_bytes = 0;
   std::map<std::string, std::size_t> peak_memory_bytes;
   RoomDoneFn on_room_done;
-  // Where a decision's distance field, and the one its room entry settles towards a room,
-  // keep their cells (all infinity between decisions): a field then costs the cells it
-  // settles, not a pass over the building's grid to clear it.
-  std::vector<float> distance_scratch, entry_distance_scratch;
 
   ExplorerState(const PipelineOptions& o, ScanStore scans)
       : ep(o.polygon), grid(o.grid), store(std::move(scans)) {}

@@ -303,8 +303,9 @@ class RoomsMode : public ModePolicy {
       if (!tried_enough && !distances.exhausted()) {
         if (!toward)
           toward = std::make_unique<DistanceField>(s->grid, s->robot_xy, st.options.plan,
-                                                   &s->entry_distance_scratch);
-        toward->Retarget(s->rooms[r].bbox);
+                                                   s->rooms[r].bbox);
+        else
+          toward->Retarget(s->rooms[r].bbox);
         field = toward.get();
       }
       const std::optional<Vec2> spot =

@@ -209,36 +209,17 @@ PlanResult PlanPath(const OccupancyGrid& g, const Vec2& start, const Vec2& goal,
 
 DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const PlanOptions& options)
     : grid_(&g), options_(options) {
-  dist_m_.assign(static_cast<std::size_t>(g.width()) * g.height(), kInfF);
-  Start(start);
-}
-
-DistanceField::DistanceField(const OccupancyGrid& g, const Vec2& start, const PlanOptions& options,
-                             std::vector<float>* scratch)
-    : grid_(&g), options_(options), scratch_(scratch) {
-  // The buffer is all infinity: only cells the map grew by need setting.
-  dist_m_.swap(*scratch);
-  dist_m_.resize(static_cast<std::size_t>(g.width()) * g.height(), kInfF);
-  Start(start);
-}
-
-DistanceField::~DistanceField() {
-  if (!scratch_) return;
-  for (const std::size_t i : touched_) dist_m_[i] = kInfF;
-  dist_m_.swap(*scratch_);
-}
-
-void DistanceField::Start(const Vec2& start) {
-  const OccupancyGrid& g = *grid_;
+  const std::size_t cells = static_cast<std::size_t>(g.width()) * g.height();
+  dist_m_.assign(cells, kInfF);
   CellIndex s;
   double start_len_m = 0.0;
-  if (!StartCell(g, start, options_, &s, &start_len_m)) return;
+  if (!StartCell(g, start, options, &s, &start_len_m)) return;
   start_ok_ = true;
   squeeze_clearance_m_ =
-      options_.squeeze_m > 0.0 ? std::max(g.RequiredClearanceM() - options_.squeeze_m, 1e-6) : 0.0;
+      options.squeeze_m > 0.0 ? std::max(g.RequiredClearanceM() - options.squeeze_m, 1e-6) : 0.0;
   const std::size_t si = g.Index(s);
   start_idx_ = si;
-  SetDistance(si, static_cast<float>(start_len_m));
+  dist_m_[si] = static_cast<float>(start_len_m);
   open_.emplace_back(static_cast<double>(dist_m_[si]), si);
 }
 
@@ -323,7 +304,7 @@ void DistanceField::Settle(std::size_t idx, double limit_m) const {
       const std::size_t ni = g.Index(n);
       const float nd = static_cast<float>(f + step);
       if (nd < dist_m_[ni]) {
-        SetDistance(ni, nd);
+        dist_m_[ni] = nd;
         open_.emplace_back(static_cast<double>(nd) + Heuristic(ni), ni);
         std::push_heap(open_.begin(), open_.end(), later);
       }

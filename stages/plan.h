@@ -2,7 +2,6 @@
 // A* for one goal; a Dijkstra distance field for the path lengths d_j to many goals.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -90,15 +89,6 @@ class DistanceField {
   // order gives no bound on the cells left open.)
   DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options,
                 const Eigen::AlignedBox2d& toward_world);
-  // A field that keeps its distances in `scratch`, a buffer the caller keeps from one field
-  // to the next (every value infinity between fields, as the field leaves it): a field of
-  // a large map then costs the cells it settles, not a pass over the whole map to clear
-  // it. One field at a time per buffer; the buffer must outlive the field.
-  DistanceField(const OccupancyGrid& grid, const Vec2& start, const PlanOptions& options,
-                std::vector<float>* scratch);
-  ~DistanceField();
-  DistanceField(const DistanceField&) = delete;
-  DistanceField& operator=(const DistanceField&) = delete;
   double DistanceM(const Vec2& p_world) const;  // infinity if unreachable
   // The same, settling cells no farther than `within_m` from the start: exact (and
   // *exact true) when p's distance is at most within_m or the search has run out of
@@ -143,17 +133,8 @@ class DistanceField {
   bool Final(std::size_t idx) const;
   // Infinity, noting that DistanceM has answered a cell inside the grid unreachable.
   double Unreachable() const;
-  // Puts the search's first cell on the heap (the constructors' common part).
-  void Start(const Vec2& start);
-  // Sets cell idx's distance, noting the cells a scratch buffer must have cleared again.
-  void SetDistance(std::size_t idx, float d) const {
-    if (scratch_ && std::isinf(dist_m_[idx])) touched_.push_back(idx);
-    dist_m_[idx] = d;
-  }
   const OccupancyGrid* grid_;
   PlanOptions options_;
-  std::vector<float>* scratch_ = nullptr;          // where dist_m_ goes back to, if given
-  mutable std::vector<std::size_t> touched_;       // cells set, with a scratch buffer
   double squeeze_clearance_m_ = 0.0;
   mutable std::vector<float> dist_m_;
   mutable std::vector<std::pair<double, std::size_t>> open_;  // a min-heap of (distance, cell)

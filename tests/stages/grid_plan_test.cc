@@ -349,23 +349,4 @@ TEST(PlanTest, AFieldTowardsABoxAnswersExactlyAndSettlesTheWayThere) {
   EXPECT_TRUE(exact) << "a field towards a box answers bounded queries exactly";
 }
 
-// A field that keeps its cells in a caller's buffer answers as one of its own, and leaves
-// the buffer all infinity for the next field, on a grid that has grown in between.
-TEST(PlanTest, AFieldInAScratchBufferAnswersAsItsOwnAndLeavesItClear) {
-  std::vector<float> scratch;
-  OccupancyGrid g = WalledGrid(4.0);
-  for (int round = 0; round < 2; ++round) {
-    {
-      const DistanceField own(g, {2, 1}), kept(g, {2, 1}, PlanOptions{}, &scratch);
-      for (const Vec2& p : {Vec2(8, 1), Vec2(5, 5.5), Vec2(2, 3)})
-        EXPECT_FLOAT_EQ(kept.DistanceM(p), own.DistanceM(p)) << p.transpose();
-      EXPECT_GT(kept.cells_settled(), 0u);
-    }
-    ASSERT_EQ(scratch.size(), static_cast<std::size_t>(g.width()) * g.height());
-    EXPECT_TRUE(std::all_of(scratch.begin(), scratch.end(), [](float d) { return std::isinf(d); }));
-    g.MarkExplored({{{10, 0}, {16, 0}, {16, 6}, {10, 6}}});  // the map grows
-    g.UpdateTraversable();
-  }
-}
-
 }  // namespace roomex

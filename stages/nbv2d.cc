@@ -95,7 +95,8 @@ double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double r
         break;
       }
       if (grid.Wall(c)) break;
-      if (!grid.Explored(c) && !grid.Occupied(c)) area_m2 += r * dtheta * step;  // the ray's sector, one step
+      // The ray's sector, one step, where the cell is neither explored nor an obstacle.
+      if (!grid.Explored(c) && !grid.Occupied(c)) area_m2 += r * dtheta * step;
     }
     if (stop_at_m2 > 0.0 && area_m2 >= stop_at_m2) break;
   }

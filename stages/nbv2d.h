@@ -151,8 +151,9 @@ double OpenFraction(const JumpEdge& e, const OccupancyGrid& grid, double probe_m
 // unexplored free cells they pass; past the grid's edge, the rest of a ray's sector
 // counts. Furniture does not stop them: the scanner sees over what stands below its
 // height, and a cell an obstacle fills at one height of the robot's band may be open at
-// the scanner's (on geb079 the robot looks into offices through holes in their walls). Counting stops once the area reaches
-// stop_at_m2 (> 0), so a spot that sees enough costs a few rays.
+// the scanner's (on geb079 the robot looks into offices through holes in their walls).
+// Counting stops once the area reaches stop_at_m2 (> 0), so a spot that sees enough
+// costs a few rays.
 double VisibleUnknownM2(const OccupancyGrid& grid, const Vec2& p_world, double range_m,
                         double stop_at_m2 = 0.0);
 
